@@ -1,9 +1,10 @@
-# Runtime: CLI entry point (check, fmt; later run, repl, test) over lang/ and solver/.
+# Runtime: the interpreter, the sequencer, the coupled executor and the CLI (check, fmt, run).
 file(GLOB MARIONETTE_RUNTIME_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(FILTER MARIONETTE_RUNTIME_SOURCES EXCLUDE REGEX ".*/main\\.cpp$")
 add_library(marionette_runtime STATIC ${MARIONETTE_RUNTIME_SOURCES})
 target_include_directories(marionette_runtime PUBLIC ${MARIONETTE_SOURCE_ROOT})
-target_link_libraries(marionette_runtime PUBLIC marionette_lang nlohmann_json::nlohmann_json CLI11::CLI11)
+target_link_libraries(marionette_runtime PUBLIC marionette_lang marionette_coupling nlohmann_json::nlohmann_json CLI11::CLI11)
+target_compile_definitions(marionette_runtime PUBLIC MARIONETTE_HAVE_COUPLING)
 target_compile_definitions(marionette_runtime PUBLIC MARIONETTE_STDLIB_DIR="${MARIONETTE_SOURCE_ROOT}/stdlib")
 
 add_executable(marionette ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)

@@ -1,5 +1,4 @@
-// marionette command-line entry point. The front end's subcommands are `check` and `fmt`; the
-// runtime adds `run`, `repl` and `test` later. Exit codes: 0 ok, 1 `fmt --check` found unformatted
+// marionette command-line entry point: `check` and `fmt` (the front end), `run` (the runtime). Exit codes: 0 ok, 1 `fmt --check` found unformatted
 // files, 2 usage error or unreadable file, 65 diagnostics, 70 runtime failure.
 #include <CLI/CLI.hpp>
 #include <iostream>
@@ -7,6 +6,7 @@
 #include <vector>
 
 #include "lang/commands.hpp"
+#include "runtime/run_command.hpp"
 
 #ifndef MARIONETTE_STDLIB_DIR
 #define MARIONETTE_STDLIB_DIR "stdlib"
@@ -39,6 +39,17 @@ int main(int argc, char** argv) {
   fmt_app->add_flag("--check", format.check, "Write nothing; exit 1 if a file is not formatted");
   fmt_app->add_flag("--stdout", format.to_stdout, "Print the formatted text instead of rewriting the file");
 
+  marionette::runtime::RunOptions run;
+  CLI::App* run_app = app.add_subcommand("run", "Perform the assembly: solve every instruction frame by frame and report its ergonomics");
+  run_app->add_option("file", run.file, "Script file (.task)")->required();
+  run_app->add_option("--json", run.json_path, "Write the motion (schema docs/output.md) to this file");
+  run_app->add_option("--csv", run.csv_path, "Write the per-frame joint loads as CSV to this file");
+  run_app->add_flag("--quiet,-q", run.quiet, "Print only the script's own output and errors");
+  run_app->add_flag("!--no-wall-time", run.wall_time,
+                    "Leave wall-clock times out of the motion file (byte-identical output across runs)");
+  run_app->add_option("--stdlib", run.stdlib_dir,
+                      "Directory of the standard modules (default: $MARIONETTE_STDLIB or the built-in one)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -51,5 +62,6 @@ int main(int argc, char** argv) {
     return lang::run_check(check, std::cout, std::cerr);
   }
   if (fmt_app->parsed()) return lang::run_format(format, std::cout, std::cerr);
+  if (run_app->parsed()) return marionette::runtime::run_command(run);
   return lang::kExitUsage;
 }

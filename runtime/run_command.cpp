@@ -17,10 +17,13 @@
 
 namespace marionette::runtime {
 
-std::unique_ptr<OperationExecutor> make_default_executor() {
+std::unique_ptr<OperationExecutor> make_default_executor(const std::string& stdlib_dir) {
 #ifdef MARIONETTE_HAVE_COUPLING
-  return std::make_unique<AssemblyExecutor>();
+  AssemblyExecutorOptions options;
+  options.stdlib_dir = stdlib_dir;
+  return std::make_unique<AssemblyExecutor>(options);
 #else
+  (void)stdlib_dir;
   return std::make_unique<UnavailableExecutor>(
       "no solver executor is linked into this build yet (solver/coupling); only scripts without instructions can run");
 #endif
@@ -79,7 +82,7 @@ int run_command(const RunOptions& options) {
   std::unique_ptr<OperationExecutor> owned;
   OperationExecutor* executor = options.executor;
   if (executor == nullptr) {
-    owned = make_default_executor();
+    owned = make_default_executor(fe.stdlib_dir);
     executor = owned.get();
   }
 
