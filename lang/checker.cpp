@@ -54,7 +54,7 @@ enum class Builtin {
   norm, dot, cross, normalize, abs, sqrt, min, max, sin, cos, tan, asin, acos, atan2, len,
   frame, line, polyline, arc, spline,
   circle, hollow_circle, ellipse, hollow_ellipse, rectangle, hollow_rectangle, family,
-  force, torque, position, joint_torque, load, peak_load, comfort, com, contact_force, time,
+  force, torque, position, joint_torque, load, peak_load, comfort, com, contact_force, time, compute_time,
 };
 
 struct BuiltinEntry {
@@ -100,6 +100,7 @@ constexpr BuiltinEntry kBuiltins[] = {
     {"com", Builtin::com},
     {"contact_force", Builtin::contact_force},
     {"time", Builtin::time},
+    {"compute_time", Builtin::compute_time},
 };
 
 std::optional<Builtin> find_builtin(std::string_view name) {
@@ -2646,7 +2647,8 @@ private:
       }
       case Builtin::comfort: bind_positional(call, name, 0, 0); return of(Type::number());
       case Builtin::com: bind_positional(call, name, 0, 0); return of(Type::vector(L));
-      case Builtin::time: bind_positional(call, name, 0, 0); return of(Type::number(Dimension::of_time()));
+      case Builtin::time:
+      case Builtin::compute_time: bind_positional(call, name, 0, 0); return of(Type::number(Dimension::of_time()));
       case Builtin::contact_force: {
         auto a = bind_positional(call, name, 1, 1);
         if (a)
