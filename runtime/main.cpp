@@ -1,4 +1,4 @@
-// marionette command-line entry point: `check` and `fmt` (the front end), `run` (the runtime). Exit codes: 0 ok, 1 `fmt --check` found unformatted
+// marionette command-line entry point: `check` and `fmt` (the front end), `run` (the runtime), `test` (the script test runner). Exit codes: 0 ok, 1 `fmt --check` found unformatted
 // files, 2 usage error or unreadable file, 65 diagnostics, 70 runtime failure.
 #include <CLI/CLI.hpp>
 #include <iostream>
@@ -7,6 +7,7 @@
 
 #include "lang/commands.hpp"
 #include "runtime/run_command.hpp"
+#include "runtime/test_runner.hpp"
 
 #ifndef MARIONETTE_STDLIB_DIR
 #define MARIONETTE_STDLIB_DIR "stdlib"
@@ -50,6 +51,19 @@ int main(int argc, char** argv) {
   run_app->add_option("--stdlib", run.stdlib_dir,
                       "Directory of the standard modules (default: $MARIONETTE_STDLIB or the built-in one)");
 
+  marionette::runtime::TestOptions test;
+  CLI::App* test_app = app.add_subcommand("test", "Run scripts as regression tests: expects, expected errors, golden results (docs/testing.md)");
+  test_app->add_option("paths", test.paths, "Script files or directories, searched recursively for .task files (default: .)");
+  test_app->add_option("--filter", test.filter, "Run only scripts whose path contains PATTERN (or matches it, with * ? [ ])");
+  test_app->add_option("-j,--jobs", test.jobs, "Scripts run in parallel (0: one per CPU); output order as with -j 1")
+      ->check(CLI::NonNegativeNumber);
+  test_app->add_option("--junit", test.junit_path, "Write the results as JUnit XML to this file");
+  test_app->add_flag("--update-golden", test.update_golden, "Write X.golden beside every passing script X.task");
+  test_app->add_flag("!--no-time", test.show_time, "Leave the times out of the output (byte-identical output across runs)");
+  test_app->add_flag("--verbose,-v", test.verbose, "Also show each script's print output");
+  test_app->add_option("--stdlib", test.stdlib_dir,
+                       "Directory of the standard modules (default: $MARIONETTE_STDLIB or the built-in one)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -63,5 +77,6 @@ int main(int argc, char** argv) {
   }
   if (fmt_app->parsed()) return lang::run_format(format, std::cout, std::cerr);
   if (run_app->parsed()) return marionette::runtime::run_command(run);
+  if (test_app->parsed()) return marionette::runtime::test_command(test);
   return lang::kExitUsage;
 }

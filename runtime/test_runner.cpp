@@ -1,0 +1,613 @@
+#include "runtime/test_runner.hpp"
+
+#include <fnmatch.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "lang/commands.hpp"
+#include "lang/diagnostics.hpp"
+#include "lang/frontend.hpp"
+#include "lang/lexer.hpp"
+#include "lang/modules.hpp"
+#include "runtime/error.hpp"
+#include "runtime/recorder.hpp"
+#include "runtime/run_command.hpp"
+#include "runtime/sequencer.hpp"
+
+#ifndef MARIONETTE_STDLIB_DIR
+#define MARIONETTE_STDLIB_DIR "stdlib"
+#endif
+
+namespace fs = std::filesystem;
+
+namespace marionette::runtime {
+
+const char* test_status_name(TestStatus status) {
+  switch (status) {
+    case TestStatus::pass: return "PASS";
+    case TestStatus::fail: return "FAIL";
+    case TestStatus::error: return "ERROR";
+    case TestStatus::skip: return "SKIP";
+  }
+  return "?";
+}
+
+namespace {
+
+std::string trim(std::string_view s) {
+  std::size_t b = 0, e = s.size();
+  while (b < e && (s[b] == ' ' || s[b] == '\t')) ++b;
+  while (e > b && (s[e - 1] == ' ' || s[e - 1] == '\t' || s[e - 1] == '\r')) --e;
+  return std::string(s.substr(b, e - b));
+}
+
+bool starts_with(std::string_view s, std::string_view prefix) { return s.substr(0, prefix.size()) == prefix; }
+
+bool read_text(const std::string& path, std::string& text) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return false;
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  text = ss.str();
+  return !in.bad();
+}
+
+struct DirectiveSpelling {
+  const char* prefix;  // without the colon
+  Directive::Kind kind;
+};
+constexpr DirectiveSpelling kSpellings[] = {
+    {"expect runtime error", Directive::Kind::expect_runtime_error},
+    {"expect error", Directive::Kind::expect_error},
+    {"expect failure", Directive::Kind::expect_failure},
+    {"golden tolerance", Directive::Kind::golden_tolerance},
+    {"skip", Directive::Kind::skip},
+};
+
+std::uint32_t line_of(const lang::SourceManager& sources, lang::SourceRange range) {
+  if (!sources.valid(range.file)) return 0;
+  return sources.file(range.file).line_column(range.begin).line;
+}
+
+// Whether a range lies on `line` of the main file.
+bool on_line(const lang::SourceManager& sources, std::uint32_t main_file, lang::SourceRange range, std::uint32_t line) {
+  return range.file == main_file && line_of(sources, range) == line;
+}
+
+std::string quoted(const Directive& d) {
+  return "'" + d.text + "'" + (d.line_bound ? " at line " + std::to_string(d.line) : " (declared at line " + std::to_string(d.line) + ")");
+}
+
+void fail(ScriptResult& r, TestStatus status, const std::string& reason) {
+  // ERROR outranks FAIL; the first reason of the highest status is kept.
+  if (r.status == TestStatus::pass || (r.status == TestStatus::fail && status == TestStatus::error)) {
+    r.status = status;
+    r.reason = reason;
+  }
+}
+
+std::string one_line(const std::string& text) {
+  const std::size_t nl = text.find('\n');
+  return nl == std::string::npos ? text : text.substr(0, nl);
+}
+
+}  // namespace
+
+ScriptDirectives read_directives(const std::string& path, const std::string& text) {
+  ScriptDirectives result;
+  lang::SourceManager sources;
+  const std::uint32_t id = sources.add(path, text);
+  lang::DiagnosticEngine ignored(sources);  // lexical errors are the checker's to report
+  const lang::SourceFile& file = sources.file(id);
+  const lang::LexResult lexed = lang::lex(file, ignored);
+  for (const lang::ast::Comment& comment : lexed.comments) {
+    std::string_view body = comment.text;
+    while (!body.empty() && body.front() == '#') body.remove_prefix(1);
+    const std::string content = trim(body);
+    const lang::SourceFile::LineColumn lc = file.line_column(comment.range.begin);
+    const std::string where = path + ":" + std::to_string(lc.line) + ":" + std::to_string(lc.column) + ": ";
+    for (const DirectiveSpelling& s : kSpellings) {
+      if (!starts_with(content, s.prefix)) continue;
+      const std::string rest = content.substr(std::string_view(s.prefix).size());
+      if (rest.empty() || rest.front() != ':') {
+        // Only the colon makes a directive. A near miss of an expectation (`# expect error TEXT`)
+        // is an error, so that a typo cannot silently disable one.
+        const bool expectation = s.kind == Directive::Kind::expect_error || s.kind == Directive::Kind::expect_runtime_error ||
+                                 s.kind == Directive::Kind::expect_failure;
+        if (expectation && (rest.empty() || rest.front() == ' ' || rest.front() == '\t'))
+          result.problems.push_back(where + "'# " + content + "' looks like a directive but has no colon; write '# " + s.prefix +
+                                    ": TEXT' (or reword the comment)");
+        break;
+      }
+      Directive d;
+      d.kind = s.kind;
+      d.text = trim(std::string_view(rest).substr(1));
+      d.line = lc.line;
+      const std::string_view line_text = file.line_text(lc.line);
+      d.line_bound = !trim(line_text.substr(0, lc.column - 1)).empty();
+      if (d.text.empty() && d.kind != Directive::Kind::skip) {
+        result.problems.push_back(where + "'# " + s.prefix + ":' needs a text after the colon");
+        break;
+      }
+      if (d.kind == Directive::Kind::golden_tolerance) {
+        if (result.tolerance) {
+          result.problems.push_back(where + "a second '# golden tolerance:' (one per script)");
+          break;
+        }
+        std::string error;
+        result.tolerance = parse_golden_tolerance(d.text, error);
+        if (!result.tolerance) result.problems.push_back(where + error);
+      }
+      if (d.kind == Directive::Kind::skip) result.skip = d.text.empty() ? "no reason given" : d.text;
+      result.directives.push_back(std::move(d));
+      break;
+    }
+  }
+  std::size_t check_errors = 0, runtime_errors = 0, failures = 0;
+  for (const Directive& d : result.directives) {
+    check_errors += d.kind == Directive::Kind::expect_error;
+    runtime_errors += d.kind == Directive::Kind::expect_runtime_error;
+    failures += d.kind == Directive::Kind::expect_failure;
+  }
+  if (runtime_errors > 1)
+    result.problems.push_back(path + ": " + std::to_string(runtime_errors) +
+                              " '# expect runtime error:' directives; a run stops at its first runtime error, so at most one can occur");
+  if (check_errors > 0 && runtime_errors + failures > 0)
+    result.problems.push_back(path + ": '# expect error:' together with '# expect runtime error:' or '# expect failure:'; a script with check "
+                              "errors does not run");
+  return result;
+}
+
+std::vector<std::string> discover_scripts(const std::vector<std::string>& paths, std::vector<std::string>& problems) {
+  struct Found {
+    std::string shown;
+    std::string key;  // canonical
+    bool explicit_file = false;
+  };
+  std::vector<Found> found;
+  std::set<std::string> seen;
+  const std::vector<std::string> roots = paths.empty() ? std::vector<std::string>{"."} : paths;
+  for (const std::string& root : roots) {
+    std::error_code ec;
+    const fs::file_status status = fs::status(root, ec);
+    if (ec || !fs::exists(status)) {
+      problems.push_back("no such file or directory: " + root);
+      continue;
+    }
+    std::vector<std::string> here;
+    bool explicit_file = false;
+    if (fs::is_directory(status)) {
+      for (fs::recursive_directory_iterator it(root, fs::directory_options::skip_permission_denied, ec), end; !ec && it != end;
+           it.increment(ec)) {
+        if (it->is_regular_file(ec) && it->path().extension() == ".task") here.push_back(it->path().lexically_normal().generic_string());
+      }
+      if (ec) problems.push_back("cannot read directory " + root + ": " + ec.message());
+      std::sort(here.begin(), here.end());
+    } else {
+      here.push_back(fs::path(root).lexically_normal().generic_string());
+      explicit_file = true;
+    }
+    for (const std::string& p : here) {
+      std::error_code cec;
+      std::string key = fs::weakly_canonical(p, cec).generic_string();
+      if (cec) key = p;
+      if (seen.insert(key).second) found.push_back({p, key, explicit_file});
+    }
+  }
+  // Files that another found file imports are modules, not scripts.
+  std::set<std::string> imported;
+  for (const Found& f : found) {
+    std::string text;
+    if (!read_text(f.shown, text)) continue;
+    lang::SourceManager sources;
+    const std::uint32_t id = sources.add(f.shown, text);
+    lang::DiagnosticEngine ignored(sources);
+    const lang::LexResult lexed = lang::lex(sources.file(id), ignored);
+    for (std::size_t i = 0; i + 1 < lexed.tokens.size(); ++i) {
+      if (lexed.tokens[i].kind != lang::TokenKind::kw_import || lexed.tokens[i + 1].kind != lang::TokenKind::string) continue;
+      const std::string& target = lexed.tokens[i + 1].text;
+      if (lang::is_stdlib_import(target)) continue;
+      std::error_code cec;
+      const fs::path resolved = fs::weakly_canonical(fs::path(f.shown).parent_path() / target, cec);
+      if (!cec) imported.insert(resolved.generic_string());
+    }
+  }
+  std::vector<std::string> scripts;
+  for (const Found& f : found)
+    if (f.explicit_file || imported.count(f.key) == 0) scripts.push_back(f.shown);
+  return scripts;
+}
+
+bool filter_matches(const std::string& pattern, const std::string& path) {
+  if (pattern.empty()) return true;
+  if (pattern.find_first_of("*?[") != std::string::npos) return ::fnmatch(pattern.c_str(), path.c_str(), 0) == 0;
+  return path.find(pattern) != std::string::npos;
+}
+
+namespace {
+
+void judge_check(ScriptResult& r, const ScriptDirectives& dirs, const lang::SourceManager& sources, const lang::DiagnosticEngine& diags,
+                 std::uint32_t main_file) {
+  std::vector<const Directive*> expected;
+  for (const Directive& d : dirs.directives)
+    if (d.kind == Directive::Kind::expect_error) expected.push_back(&d);
+  std::vector<const lang::Diagnostic*> errors;
+  for (const lang::Diagnostic& d : diags.diagnostics())
+    if (d.severity == lang::Severity::error) errors.push_back(&d);
+  if (expected.empty()) {
+    if (errors.empty()) return;
+    fail(r, TestStatus::error, lang::diagnostic_summary(diags.error_count(), diags.diagnostics().size() - diags.error_count()) + ": " +
+                                   one_line(diags.render_text(*errors.front())));
+    r.details.push_back(diags.render_all_text());
+    return;
+  }
+  auto matches = [&](const Directive& want, const lang::Diagnostic& got) {
+    return got.message.find(want.text) != std::string::npos && (!want.line_bound || on_line(sources, main_file, got.range, want.line));
+  };
+  for (const Directive* want : expected) {
+    if (std::none_of(errors.begin(), errors.end(), [&](const lang::Diagnostic* got) { return matches(*want, *got); })) {
+      fail(r, TestStatus::fail, "expected error " + quoted(*want) + " did not occur");
+      r.details.push_back("expected error " + quoted(*want) + " did not occur");
+    }
+  }
+  for (const lang::Diagnostic* got : errors) {
+    if (std::none_of(expected.begin(), expected.end(), [&](const Directive* want) { return matches(*want, *got); })) {
+      fail(r, TestStatus::fail, "unexpected error: " + one_line(diags.render_text(*got)));
+      r.details.push_back("unexpected error (no '# expect error:' matches it):\n" + diags.render_text(*got));
+    }
+  }
+  if (r.status != TestStatus::pass && !errors.empty() && r.details.size() < errors.size() + expected.size())
+    r.details.push_back("the diagnostics were:\n" + diags.render_all_text());
+}
+
+bool stack_on_line(const lang::SourceManager& sources, std::uint32_t main_file, const std::vector<CallSite>& stack, std::uint32_t line) {
+  return std::any_of(stack.begin(), stack.end(), [&](const CallSite& c) { return on_line(sources, main_file, c.call, line); });
+}
+
+void judge_run(ScriptResult& r, const ScriptDirectives& dirs, const lang::SourceManager& sources, const RunState& st, std::uint32_t main_file) {
+  std::vector<const Directive*> failures;
+  const Directive* runtime_error = nullptr;
+  for (const Directive& d : dirs.directives) {
+    if (d.kind == Directive::Kind::expect_failure) failures.push_back(&d);
+    if (d.kind == Directive::Kind::expect_runtime_error) runtime_error = &d;
+  }
+  // Expectations.
+  auto expect_matches = [&](const Directive& want, const ExpectationRecord& got) {
+    const std::string text = got.text + ": " + got.message;
+    return text.find(want.text) != std::string::npos &&
+           (!want.line_bound || on_line(sources, main_file, got.range, want.line) || stack_on_line(sources, main_file, got.stack, want.line));
+  };
+  for (const ExpectationRecord& e : st.expectations) {
+    if (e.passed) continue;
+    if (std::none_of(failures.begin(), failures.end(), [&](const Directive* want) { return expect_matches(*want, e); })) {
+      fail(r, TestStatus::fail, location_text(sources, e.range) + ": expectation failed: " + e.message);
+      r.details.push_back(render_expect_failure(sources, e.range, e.message, e.stack));
+    }
+  }
+  for (const Directive* want : failures) {
+    if (std::none_of(st.expectations.begin(), st.expectations.end(),
+                     [&](const ExpectationRecord& e) { return !e.passed && expect_matches(*want, e); })) {
+      fail(r, TestStatus::fail, "expected failure " + quoted(*want) + " did not occur");
+      r.details.push_back("expected failure " + quoted(*want) + " did not occur (no failed expect matches it)");
+    }
+  }
+  // The runtime error.
+  if (st.error) {
+    const RuntimeError& e = *st.error;
+    std::string text = e.message;
+    for (const std::string& n : e.notes) text += "\n" + n;
+    const bool matched = runtime_error && text.find(runtime_error->text) != std::string::npos &&
+                         (!runtime_error->line_bound || on_line(sources, main_file, e.range, runtime_error->line) ||
+                          stack_on_line(sources, main_file, e.stack, runtime_error->line));
+    if (!matched) {
+      if (runtime_error) {
+        fail(r, TestStatus::fail, "expected runtime error " + quoted(*runtime_error) + ", got: " + location_text(sources, e.range) + ": " + e.message);
+        r.details.push_back("expected runtime error " + quoted(*runtime_error) + "; a different one occurred:\n" + render_runtime_error(sources, e));
+      } else {
+        fail(r, TestStatus::error, location_text(sources, e.range) + ": runtime error: " + e.message);
+        r.details.push_back(render_runtime_error(sources, e));
+      }
+    }
+  } else if (runtime_error) {
+    fail(r, TestStatus::fail, "expected runtime error " + quoted(*runtime_error) + " did not occur");
+    r.details.push_back("expected runtime error " + quoted(*runtime_error) + " did not occur (the run finished)");
+  }
+}
+
+void judge_golden(ScriptResult& r, const ScriptDirectives& dirs, const lang::SourceManager& sources, const RunState& st,
+                  const TestOptions& options) {
+  if (st.operations.empty()) return;  // nothing to summarise
+  const std::string golden_path = fs::path(r.path).replace_extension(".golden").generic_string();
+  const nlohmann::json summary = golden_summary(st, sources, fs::path(r.path).filename().generic_string());
+  const std::string text = golden_text(summary);
+  std::string old_text;
+  const bool exists = read_text(golden_path, old_text);
+  if (options.update_golden) {
+    if (r.status != TestStatus::pass) {
+      r.golden_note = "golden not written (the script did not pass)";
+      return;
+    }
+    if (exists && old_text == text) {
+      r.golden_note = "golden unchanged";
+      return;
+    }
+    const WriteResult w = write_file_atomically(golden_path, [&](std::ostream& os) { os << text; });
+    if (!w.ok) {
+      fail(r, TestStatus::error, w.error);
+      r.golden_note = "golden not written";
+      return;
+    }
+    r.golden_note = exists ? "golden updated" : "golden written";
+    return;
+  }
+  if (!exists) {
+    r.golden_note = "no golden";
+    return;
+  }
+  if (r.status != TestStatus::pass) {
+    r.golden_note = "golden not compared (the script did not pass)";
+    return;
+  }
+  try {
+    const nlohmann::json old_summary = nlohmann::json::parse(old_text);
+    const std::vector<GoldenDrift> drifts = compare_golden(old_summary, summary, dirs.tolerance.value_or(GoldenTolerance{}));
+    if (drifts.empty()) {
+      r.golden_note = "golden ok";
+      return;
+    }
+    r.golden_note = "golden drift (" + std::to_string(drifts.size()) + ")";
+    fail(r, TestStatus::fail, drift_text(drifts.front()));
+    for (const GoldenDrift& d : drifts) r.details.push_back(drift_text(d));
+  } catch (const nlohmann::json::exception& e) {
+    r.golden_note = "golden unreadable";
+    fail(r, TestStatus::error, golden_path + ": not a golden summary: " + e.what());
+    r.details.push_back(golden_path + ": not a golden summary (" + e.what() + "); regenerate it with --update-golden");
+  }
+}
+
+void run_script_into(ScriptResult& r, const TestOptions& options) {
+  std::string text;
+  if (!read_text(r.path, text)) {
+    fail(r, TestStatus::error, "cannot read " + r.path);
+    return;
+  }
+  const ScriptDirectives dirs = read_directives(r.path, text);
+  if (!dirs.problems.empty()) {
+    fail(r, TestStatus::error, dirs.problems.front());
+    for (const std::string& p : dirs.problems) r.details.push_back(p);
+    return;
+  }
+  if (dirs.skip) {
+    r.status = TestStatus::skip;
+    r.reason = *dirs.skip;
+    return;
+  }
+  lang::SourceManager sources;
+  lang::DiagnosticEngine diags(sources);
+  lang::FrontendOptions fe;
+  fe.stdlib_dir = options.stdlib_dir.empty() ? lang::resolve_stdlib_dir(MARIONETTE_STDLIB_DIR) : options.stdlib_dir;
+  const lang::CheckedProgram program = lang::check_file(sources, diags, r.path, fe);
+  if (!program.loaded || program.main() == nullptr) {
+    fail(r, TestStatus::error, "cannot load " + r.path);
+    r.details.push_back(diags.render_all_text());
+    return;
+  }
+  const std::uint32_t main_file = program.main()->file;
+  const bool expects_check_errors = std::any_of(dirs.directives.begin(), dirs.directives.end(),
+                                                [](const Directive& d) { return d.kind == Directive::Kind::expect_error; });
+  if (expects_check_errors || diags.has_errors()) {
+    judge_check(r, dirs, sources, diags, main_file);
+    if (expects_check_errors && r.status == TestStatus::pass) r.golden_note = "expected diagnostics";
+    return;
+  }
+  std::unique_ptr<OperationExecutor> executor = options.make_executor ? options.make_executor() : make_default_executor(fe.stdlib_dir);
+  SequencerOptions so;
+  std::vector<std::string> printed;
+  if (options.verbose) so.on_print = [&](const OutputLine& line) { printed.push_back(line.text); };
+  Sequencer sequencer(program, sources, *executor, so);
+  sequencer.run();
+  const RunState& st = sequencer.state();
+  judge_run(r, dirs, sources, st, main_file);
+  judge_golden(r, dirs, sources, st, options);
+  if (!printed.empty()) {
+    std::string out = "output:";
+    for (const std::string& p : printed) out += "\n  " + p;
+    r.details.insert(r.details.begin(), out);
+  }
+}
+
+std::string xml_escape(const std::string& s) {
+  std::string out;
+  out.reserve(s.size());
+  for (const char c : s) {
+    const auto u = static_cast<unsigned char>(c);
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&apos;"; break;
+      default:
+        if (u < 0x20 && c != '\n' && c != '\t' && c != '\r') out += '?';  // not allowed in XML 1.0
+        else out += c;
+    }
+  }
+  return out;
+}
+
+std::string seconds_text(double s) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.3f", s);
+  return buffer;
+}
+
+std::string indent(const std::string& text, const std::string& pad) {
+  std::string out;
+  std::size_t start = 0;
+  while (start < text.size()) {
+    std::size_t nl = text.find('\n', start);
+    if (nl == std::string::npos) nl = text.size();
+    out += pad + text.substr(start, nl - start) + "\n";
+    start = nl + 1;
+  }
+  return out;
+}
+
+}  // namespace
+
+ScriptResult run_script(const std::string& path, const TestOptions& options) {
+  ScriptResult r;
+  r.path = path;
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    run_script_into(r, options);
+  } catch (const std::exception& e) {
+    fail(r, TestStatus::error, std::string("internal error: ") + e.what());
+    r.details.push_back(std::string("internal error (a bug in marionette, please report it): ") + e.what());
+  }
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+std::string result_line(const ScriptResult& r, bool show_time) {
+  std::string line = test_status_name(r.status);
+  line.resize(6, ' ');
+  line += r.path;
+  if (show_time) line += "  (" + seconds_text(r.seconds) + " s)";
+  if (!r.golden_note.empty()) line += "  [" + r.golden_note + "]";
+  if (r.status != TestStatus::pass && !r.reason.empty()) line += "  " + (r.status == TestStatus::skip ? "skipped: " : std::string()) + r.reason;
+  return line;
+}
+
+std::string closing_line(const std::vector<ScriptResult>& results) {
+  std::size_t passed = 0, failed = 0, skipped = 0;
+  for (const ScriptResult& r : results) {
+    if (r.status == TestStatus::pass) ++passed;
+    else if (r.status == TestStatus::skip) ++skipped;
+    else ++failed;
+  }
+  std::string line = std::to_string(passed) + " passed, " + std::to_string(failed) + " failed";
+  if (skipped > 0) line += ", " + std::to_string(skipped) + " skipped";
+  return line;
+}
+
+std::string junit_xml(const std::vector<ScriptResult>& results) {
+  std::size_t failures = 0, errors = 0, skipped = 0;
+  double total = 0.0;
+  for (const ScriptResult& r : results) {
+    failures += r.status == TestStatus::fail;
+    errors += r.status == TestStatus::error;
+    skipped += r.status == TestStatus::skip;
+    total += r.seconds;
+  }
+  const std::string counts = "tests=\"" + std::to_string(results.size()) + "\" failures=\"" + std::to_string(failures) + "\" errors=\"" +
+                             std::to_string(errors) + "\" skipped=\"" + std::to_string(skipped) + "\" time=\"" + seconds_text(total) + "\"";
+  std::string x = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
+  x += "<testsuites " + counts + ">\n";
+  x += "  <testsuite name=\"marionette\" " + counts + ">\n";
+  for (const ScriptResult& r : results) {
+    const fs::path p(r.path);
+    std::string classname = p.parent_path().generic_string();
+    std::replace(classname.begin(), classname.end(), '/', '.');
+    x += "    <testcase classname=\"" + xml_escape(classname.empty() ? "." : classname) + "\" name=\"" + xml_escape(p.filename().generic_string()) +
+         "\" file=\"" + xml_escape(r.path) + "\" time=\"" + seconds_text(r.seconds) + "\"";
+    std::string body;
+    std::string details;
+    for (const std::string& d : r.details) details += d + (d.empty() || d.back() != '\n' ? "\n" : "");
+    if (r.status == TestStatus::fail)
+      body += "      <failure message=\"" + xml_escape(r.reason) + "\">" + xml_escape(details) + "</failure>\n";
+    else if (r.status == TestStatus::error)
+      body += "      <error message=\"" + xml_escape(r.reason) + "\">" + xml_escape(details) + "</error>\n";
+    else if (r.status == TestStatus::skip)
+      body += "      <skipped message=\"" + xml_escape(r.reason) + "\"/>\n";
+    else if (!details.empty())
+      body += "      <system-out>" + xml_escape(details) + "</system-out>\n";
+    if (!r.golden_note.empty()) body += "      <properties><property name=\"golden\" value=\"" + xml_escape(r.golden_note) + "\"/></properties>\n";
+    x += body.empty() ? "/>\n" : ">\n" + body + "    </testcase>\n";
+  }
+  x += "  </testsuite>\n</testsuites>\n";
+  return x;
+}
+
+int test_command(const TestOptions& options) {
+  std::ostream& out = options.out ? *options.out : std::cout;
+  std::ostream& err = options.err ? *options.err : std::cerr;
+  std::vector<std::string> problems;
+  std::vector<std::string> scripts = discover_scripts(options.paths, problems);
+  if (!problems.empty()) {
+    for (const std::string& p : problems) err << "marionette test: " << p << "\n";
+    return lang::kExitUsage;
+  }
+  scripts.erase(std::remove_if(scripts.begin(), scripts.end(), [&](const std::string& s) { return !filter_matches(options.filter, s); }),
+                scripts.end());
+  if (scripts.empty()) {
+    err << "marionette test: no script found" << (options.filter.empty() ? "" : " matching '" + options.filter + "'") << "\n";
+    return lang::kExitUsage;
+  }
+
+  std::vector<ScriptResult> results(scripts.size());
+  auto print = [&](const ScriptResult& r) {
+    out << result_line(r, options.show_time) << "\n";
+    for (const std::string& d : r.details) out << indent(d, "    ");
+    out.flush();
+  };
+  const std::size_t jobs = options.jobs <= 0 ? std::max(1u, std::thread::hardware_concurrency()) : static_cast<std::size_t>(options.jobs);
+  if (jobs <= 1 || scripts.size() == 1) {
+    for (std::size_t i = 0; i < scripts.size(); ++i) {
+      results[i] = run_script(scripts[i], options);
+      print(results[i]);
+    }
+  } else {
+    // Worker threads take scripts in order; this thread prints each result as soon as every
+    // earlier one has been printed, so the output is the same as with -j 1.
+    std::mutex mutex;
+    std::condition_variable ready;
+    std::vector<bool> done(scripts.size(), false);
+    std::atomic<std::size_t> next{0};
+    std::vector<std::thread> workers;
+    for (std::size_t w = 0; w < std::min(jobs, scripts.size()); ++w)
+      workers.emplace_back([&] {
+        for (std::size_t i = next++; i < scripts.size(); i = next++) {
+          ScriptResult r = run_script(scripts[i], options);
+          std::lock_guard<std::mutex> lock(mutex);
+          results[i] = std::move(r);
+          done[i] = true;
+          ready.notify_all();
+        }
+      });
+    for (std::size_t i = 0; i < scripts.size(); ++i) {
+      std::unique_lock<std::mutex> lock(mutex);
+      ready.wait(lock, [&] { return done[i]; });
+      lock.unlock();
+      print(results[i]);
+    }
+    for (std::thread& t : workers) t.join();
+  }
+  out << closing_line(results) << "\n";
+
+  int code = std::all_of(results.begin(), results.end(),
+                         [](const ScriptResult& r) { return r.status == TestStatus::pass || r.status == TestStatus::skip; })
+                 ? lang::kExitOk
+                 : 1;
+  if (options.junit_path) {
+    const WriteResult w = write_file_atomically(*options.junit_path, [&](std::ostream& os) { os << junit_xml(results); });
+    if (!w.ok) {
+      err << "marionette test: " << w.error << "\n";
+      if (code == lang::kExitOk) code = lang::kExitUsage;
+    }
+  }
+  return code;
+}
+
+}  // namespace marionette::runtime
