@@ -45,7 +45,8 @@ Rotation rm(const Matrix3d& m) {
     for (int j = 0; j < 3; ++j) r.m[static_cast<std::size_t>(3 * i + j)] = m(i, j);
   return r;
 }
-// Runtime clip frame (x = dir, z = up) <-> cable clip frame (d1 = up, d2 = -y, d3 = dir).
+// Runtime clip frame (x = dir, z = up) <-> cable clip frame (d1 = up, d2 = -y, d3 = dir). The
+// matrix is its own inverse: R_cable = R_runtime · M and R_runtime = R_cable · M.
 Matrix3d runtime_to_cable() {
   Matrix3d M;
   M << 0, 0, 1, 0, -1, 0, 1, 0, 0;
@@ -63,11 +64,11 @@ Matrix3d frame_from(Vector3d dir, std::optional<Vector3d> up) {
   R.col(2) = u;
   return R;
 }
-// The grip frame in the runtime clip frame (docs/coupling.md §5): z along the cable (thumb towards
+// The grip frame in the runtime clip frame (docs/coupling.md §3): z along the cable (thumb towards
 // dir), x out of the palm (right palm faces the clip's +y, left palm its -y).
-Matrix3d grip_in_clip(Hand h) {
+Matrix3d grip_in_clip(int h) {
   Matrix3d R;
-  if (h == Hand::left)
+  if (h == 1)
     R << 0, 0, 1, -1, 0, 0, 0, -1, 0;
   else
     R << 0, 0, 1, 1, 0, 0, 0, 1, 0;
@@ -89,12 +90,20 @@ Isometry3d interpolate(const Isometry3d& a, const Isometry3d& b, double u) {
   Eigen::Quaterniond qa(a.linear()), qb(b.linear());
   return iso(qa.slerp(u, qb).toRotationMatrix(), (1 - u) * a.translation() + u * b.translation());
 }
+Isometry3d to_iso(const cable::Pose& p) { return iso(p.orientation.normalized().toRotationMatrix(), p.position); }
+cable::Pose to_pose(const Isometry3d& T) {
+  cable::Pose p;
+  p.position = T.translation();
+  p.orientation = Eigen::Quaterniond(T.linear()).normalized();
+  return p;
+}
 
 struct Hold {
   bool active = false;
   ClipRef clip;
   Vec3 offset{};
   std::optional<Vec3> free_axis;
+  Matrix3d grip = Matrix3d::Identity();  // grip frame orientation in the clip frame (z = the clip's dir)
 };
 
 struct Support {
@@ -107,6 +116,14 @@ struct FootPlace {
   double x = 0, y = 0, yaw = 0;
 };
 
+// A hand reaching for a clip during a grasp.
+struct Reach {
+  int manikin = 0;
+  int hand = 0;
+  Hold hold;
+  Isometry3d from = Isometry3d::Identity(), to = Isometry3d::Identity();  // grip frame
+};
+
 // What one next() call solves.
 struct Step {
   double parameter = 1.0;
@@ -115,38 +132,47 @@ struct Step {
   std::optional<ClipRef> moved;
   Isometry3d clip_target = Isometry3d::Identity();  // runtime convention
   double tolerance = 0.0;
-  std::optional<Hand> reach;
-  Isometry3d reach_target = Isometry3d::Identity();  // grip frame
-  Vector3d snap_force = Vector3d::Zero();            // on the clip's holders (total)
+  std::vector<std::pair<Reach, Isometry3d>> reach;  // reaching hands and their grip targets
+  Vector3d snap_force = Vector3d::Zero();           // on the clip's holders (total)
 };
 
 enum class OpKind { none, reach, motion, single, instant };
 
-// The executor's logical state: a plain value (snapshots copy it).
-struct State {
+// One manikin's logical state.
+struct Body {
   Eigen::VectorXd q;
   posture::PostureStart warm;
   bool have_posture = false;
-  std::array<Hold, 2> hands{};       // [right, left]
+  std::array<Hold, 2> hands{};  // [right, left]
   std::array<Support, 2> supports{};
-  bool feedback = true;
   bool feet_sliding = false;
   std::array<FootPlace, 2> feet{};
-  std::vector<cable::Pose> clip_poses;  // per network clip
-  std::vector<int> snapped;             // per network clip: fixture or -1
+  std::optional<Vector3d> gaze;  // `look at`: the point the eyes keep in view
+  std::optional<ManikinFrame> last;  // the manikin's last computed state (idle manikins repeat it)
+};
+
+// The executor's logical state: a plain value (snapshots copy it).
+struct State {
+  std::vector<Body> bodies;
+  bool feedback = true;
+  std::vector<cable::Pose> clip_poses;   // per network clip, world (cable convention)
+  std::vector<cable::Pose> group_poses;  // per network group
+  std::vector<int> snapped;              // per network clip: fixture or -1
+  coupling::CableLog cable_log;          // every state-changing cable call since prepare (restore replays it)
   double time = 0.0;
   // Operation in progress
   OpKind kind = OpKind::none;
   Operation op;
+  std::vector<char> involved;  // per manikin: the operation concerns it
   int step_index = 0;
   int steps = 1;
   double u = 0.0, du = 0.0, du_max = 0.0;
-  Isometry3d from = Isometry3d::Identity(), to = Isometry3d::Identity();  // clip (runtime) or grip
+  Isometry3d from = Isometry3d::Identity(), to = Isometry3d::Identity();  // moved clip (runtime)
   std::optional<ClipRef> moved;
   double tol_from = 0.0, tol_to = 0.0;
   double path_length = 0.0;
   PathPtr path;
-  Hand reach_hand = Hand::right;
+  std::vector<Reach> reaches;
   double snap_force = 0.0, snap_over = 0.0;
   int snap_fixture = -1;
   double last_force = -1.0;
@@ -163,44 +189,93 @@ public:
 int hand_index(Hand h) { return h == Hand::left ? 1 : 0; }
 const char* grip_frame(int h) { return h == 1 ? "left_hand_grip" : "right_hand_grip"; }
 const char* palm_frame(int h) { return h == 1 ? "left_palm" : "right_palm"; }
+const char* sole_frame(int f) { return f == 1 ? "left_sole" : "right_sole"; }
+
+// The gaze cone of `look at`: the point looked at stays within this angle of the eyes' x axis.
+constexpr double kGazeCone = 25.0 * 3.14159265358979323846 / 180.0;
 
 }  // namespace
 
 struct AssemblyExecutor::Impl {
   AssemblyExecutorOptions options;
   const Scene* scene = nullptr;
-  std::optional<manikin::ManikinModel> model;
-  std::unique_ptr<posture::PostureSolver> posture;
+  std::vector<std::unique_ptr<manikin::ManikinModel>> models;
+  std::vector<std::unique_ptr<posture::PostureSolver>> postures;
   std::unique_ptr<cable::CableSolver> cable;
+  std::optional<cable::CableModel> cable_model;  // to rebuild the solver on restore
   posture::CollisionWorld world;
   std::vector<std::vector<int>> clip_index;  // scene (cable, clip) -> network clip, -1 if not in the network
+  std::vector<int> clip_group;               // network clip -> network group or -1
+  std::vector<char> group_free;              // network group: solved for (not movable by a hand)
+  std::vector<Isometry3d> clip_in_group;     // network clip: pose in its group frame (cable convention)
   State st;
 
   int net(const ClipRef& c) const { return clip_index.at(c.cable).at(c.clip); }
+  std::string hand_label(int m, int h) const {
+    std::string s = h == 1 ? "left hand" : "right hand";
+    return models.size() > 1 ? scene->manikins[static_cast<std::size_t>(m)].name + " " + s : s;
+  }
+  // The handle a hand moves when it holds network clip n: the clip itself or its prescribed group.
+  cable::Handle handle_of(int n) const {
+    const int g = clip_group[static_cast<std::size_t>(n)];
+    return g >= 0 ? cable::Handle::group(g) : cable::Handle::clip(n);
+  }
+  Isometry3d clip_offset(int n) const {
+    return clip_group[static_cast<std::size_t>(n)] >= 0 ? clip_in_group[static_cast<std::size_t>(n)] : Isometry3d::Identity();
+  }
   Isometry3d clip_runtime_pose(int n) const {
-    const cable::Pose& p = st.clip_poses[static_cast<std::size_t>(n)];
-    return iso(p.orientation.toRotationMatrix() * runtime_to_cable(), p.position);
+    return to_iso(st.clip_poses[static_cast<std::size_t>(n)]) * iso(runtime_to_cable(), Vector3d::Zero());
   }
-  cable::Pose to_cable(const Isometry3d& rt) const {
-    cable::Pose p;
-    p.position = rt.translation();
-    p.orientation = Eigen::Quaterniond(rt.linear() * runtime_to_cable()).normalized();
-    return p;
+  // The handle pose that puts clip n at the runtime pose `rt`.
+  Isometry3d handle_for(int n, const Isometry3d& rt) const {
+    return rt * iso(runtime_to_cable(), Vector3d::Zero()) * clip_offset(n).inverse();
   }
-  Isometry3d clip_to_grip(int h) const {
-    const Hold& hold = st.hands[static_cast<std::size_t>(h)];
-    return iso(grip_in_clip(h == 1 ? Hand::left : Hand::right), ev(hold.offset));
+  static Isometry3d clip_to_grip(const Hold& hold) { return iso(hold.grip, ev(hold.offset)); }
+  // `free about` an axis of the clip frame: the grip frame axis it coincides with.
+  static posture::RotationFreedom freedom_of(const Hold& hold) {
+    if (!hold.free_axis) return posture::RotationFreedom::none;
+    const Vector3d a = hold.grip.transpose() * ev(*hold.free_axis);
+    for (int axis = 0; axis < 3; ++axis)
+      if (std::abs(a[axis]) > 0.999)
+        return axis == 0 ? posture::RotationFreedom::about_x : axis == 1 ? posture::RotationFreedom::about_y : posture::RotationFreedom::about_z;
+    return posture::RotationFreedom::none;
   }
-  std::vector<int> holders(const ClipRef& c) const {
-    std::vector<int> out;
-    for (int h = 0; h < 2; ++h)
-      if (st.hands[static_cast<std::size_t>(h)].active && st.hands[static_cast<std::size_t>(h)].clip == c) out.push_back(h);
+  std::vector<std::pair<int, int>> holders(const ClipRef& c) const {
+    std::vector<std::pair<int, int>> out;
+    for (std::size_t m = 0; m < st.bodies.size(); ++m)
+      for (int h = 0; h < 2; ++h) {
+        const Hold& hold = st.bodies[m].hands[static_cast<std::size_t>(h)];
+        if (hold.active && hold.clip == c) out.emplace_back(static_cast<int>(m), h);
+      }
     return out;
+  }
+  // Clip and group poses of the state from the cable solver / into it.
+  void read_cable_poses() {
+    for (std::size_t g = 0; g < st.group_poses.size(); ++g) st.group_poses[g] = cable->group_pose(static_cast<int>(g));
+    for (std::size_t i = 0; i < st.clip_poses.size(); ++i) {
+      const int g = clip_group[i];
+      st.clip_poses[i] = g < 0 ? cable->pose(cable::Handle::clip(static_cast<int>(i)))
+                               : to_pose(to_iso(st.group_poses[static_cast<std::size_t>(g)]) * clip_in_group[i]);
+    }
+  }
+  void set_cable_pose(const cable::Handle& h, const cable::Pose& pose) {
+    st.cable_log.push_back({coupling::CableCall::Kind::set_pose, h, pose, {}});
+    cable->set_pose(h, pose);
+  }
+  void write_cable_poses() {
+    for (std::size_t i = 0; i < st.clip_poses.size(); ++i)
+      if (clip_group[i] < 0) set_cable_pose(cable::Handle::clip(static_cast<int>(i)), st.clip_poses[i]);
+    for (std::size_t g = 0; g < st.group_poses.size(); ++g)
+      if (!group_free[g]) set_cable_pose(cable::Handle::group(static_cast<int>(g)), st.group_poses[g]);
   }
 
   std::string prepare(const Scene& s, ModelLayout& layout);
+  std::string prepare_cables(const Scene& s, ModelLayout& layout);
   NextResult solve(const Step& step, Frame& frame);
-  void fill(Frame& frame, const coupling::CoupledFrameResult& r, const Step& step);
+  NextResult solve_once(const Step& step, Frame& frame, bool with_gaze, bool& gaze_failed);
+  ManikinFrame manikin_frame(int m, const posture::PostureResult& pr) const;
+  void fill(Frame& frame, const Step& step, int iterations, double pose_change, double wrench_change, int cable_iterations,
+            int posture_iterations, const cable::SolveReport* report, double posture_residual, bool posture_ok);
 };
 
 AssemblyExecutor::AssemblyExecutor(AssemblyExecutorOptions options) : impl_(std::make_unique<Impl>()) {
@@ -210,43 +285,44 @@ AssemblyExecutor::~AssemblyExecutor() = default;
 
 std::string AssemblyExecutor::Impl::prepare(const Scene& s, ModelLayout& layout) {
   scene = &s;
-  if (s.manikins.size() != 1)
-    return "the coupled executor simulates exactly one manikin (the scene declares " + std::to_string(s.manikins.size()) + ")";
-  if (!s.clip_groups.empty()) return "clip groups are not supported by the coupled executor yet";
-  // Manikin
+  if (s.manikins.empty()) return "the scene declares no manikin";
+  // Manikins
   const std::string stdlib = options.stdlib_dir.empty() ? std::string(MARIONETTE_STDLIB_DIR) : options.stdlib_dir;
   auto desc = manikin::load_body_description(std::filesystem::path(stdlib) / "manikin");
   if (!desc) return "manikin data: " + desc.error().message;
-  const ManikinSpec& ms = s.manikins[0];
-  manikin::Result<manikin::ManikinModel> built =
-      ms.model.name != "family" ? manikin::build_family_member(desc.value(), ms.model.name)
-                                : manikin::build_manikin(desc.value(), {ms.model.sex == "female" ? manikin::Sex::Female : manikin::Sex::Male,
-                                                                        ms.model.stature, ms.model.mass});
-  if (!built) return "manikin " + ms.name + ": " + built.error().message;
-  model.emplace(std::move(built.value()));
-  posture = std::make_unique<posture::PostureSolver>(*model);
-  st.q = model->neutral_configuration();
-  manikin::place_standing(*model, st.q, ev(ms.position), ms.facing);
-  st.feet_sliding = ms.feet_sliding;
-  {
-    manikin::ManikinData data(*model);
-    manikin::forward_kinematics(*model, data, st.q);
+  for (std::size_t m = 0; m < s.manikins.size(); ++m) {
+    const ManikinSpec& ms = s.manikins[m];
+    manikin::Result<manikin::ManikinModel> built =
+        ms.model.name != "family" ? manikin::build_family_member(desc.value(), ms.model.name)
+                                  : manikin::build_manikin(desc.value(), {ms.model.sex == "female" ? manikin::Sex::Female : manikin::Sex::Male,
+                                                                          ms.model.stature, ms.model.mass});
+    if (!built) return "manikin " + ms.name + ": " + built.error().message;
+    models.push_back(std::make_unique<manikin::ManikinModel>(std::move(built.value())));
+    const manikin::ManikinModel& model = *models.back();
+    postures.push_back(std::make_unique<posture::PostureSolver>(model));
+    Body b;
+    b.q = model.neutral_configuration();
+    manikin::place_standing(model, b.q, ev(ms.position), ms.facing);
+    b.feet_sliding = ms.feet_sliding;
+    manikin::ManikinData data(model);
+    manikin::forward_kinematics(model, data, b.q);
     for (int f = 0; f < 2; ++f) {
-      const int fi = model->frame_index(f == 0 ? "right_sole" : "left_sole").value();
+      const int fi = model.frame_index(sole_frame(f)).value();
       const Vector3d p = data.frame_position[static_cast<std::size_t>(fi)];
       const Vector3d x = data.frame_rotation[static_cast<std::size_t>(fi)].col(0);
-      st.feet[static_cast<std::size_t>(f)] = {p.x(), p.y(), std::atan2(x.y(), x.x())};
+      b.feet[static_cast<std::size_t>(f)] = {p.x(), p.y(), std::atan2(x.y(), x.x())};
     }
+    st.bodies.push_back(std::move(b));
+    ManikinLayout ml;
+    ml.manikin = ms.name;
+    for (int i = 0; i < model.dof(); ++i) {
+      ml.joint_names.push_back(model.joint_name(i));
+      ml.link_names.push_back(model.link_name(i));
+      const double sp = model.strength_positive(i);
+      ml.joint_strengths.push_back(std::isfinite(sp) ? sp : 0.0);
+    }
+    layout.manikins.push_back(ml);
   }
-  ManikinLayout ml;
-  ml.manikin = ms.name;
-  for (int i = 0; i < model->dof(); ++i) {
-    ml.joint_names.push_back(model->joint_name(i));
-    ml.link_names.push_back(model->link_name(i));
-    const double sp = model->strength_positive(i);
-    ml.joint_strengths.push_back(std::isfinite(sp) ? sp : 0.0);
-  }
-  layout.manikins.push_back(ml);
 
   // Environment
   for (const GeometrySpec& g : s.geometry) {
@@ -270,9 +346,40 @@ std::string AssemblyExecutor::Impl::prepare(const Scene& s, ModelLayout& layout)
     }
     if (!r) return "geometry " + g.name + ": " + r.error().message;
   }
+  return prepare_cables(s, layout);
+}
 
-  // Cables
+std::string AssemblyExecutor::Impl::prepare_cables(const Scene& s, ModelLayout& layout) {
   cable::NetworkSpec net;
+  // Clip groups: a free group is solved for (its pose is an initial guess: the declared one, else
+  // the mean of the posed clips of its cables); a prescribed group sits at its declared pose.
+  std::vector<Isometry3d> group_pose(s.clip_groups.size(), Isometry3d::Identity());
+  for (std::size_t g = 0; g < s.clip_groups.size(); ++g) {
+    const ClipGroupSpec& gs = s.clip_groups[g];
+    Vector3d p = Vector3d::Zero();
+    if (gs.position) {
+      p = ev(*gs.position);
+    } else {
+      int count = 0;
+      for (const ClipRef& c : gs.clips)
+        for (const ClipSpec& other : s.cables.at(c.cable).clips)
+          if (other.position && !other.group) {
+            p += ev(*other.position);
+            ++count;
+          }
+      if (count == 0) return "clip_group " + gs.name + " has no pose and none of its cables has a clip with a pose to place it by";
+      p /= count;
+    }
+    const Matrix3d R = frame_from(gs.dir ? ev(*gs.dir) : Vector3d::UnitX(), gs.up ? std::optional<Vector3d>(ev(*gs.up)) : std::nullopt);
+    group_pose[g] = iso(R * runtime_to_cable(), p);
+    cable::ClipGroupSpec cg;
+    cg.name = gs.name;
+    cg.free = gs.free;
+    cg.pose = to_pose(group_pose[g]);
+    cg.mass = gs.mass.value_or(0.0);
+    net.groups.push_back(cg);
+    group_free.push_back(gs.free ? 1 : 0);
+  }
   clip_index.assign(s.cables.size(), {});
   for (std::size_t c = 0; c < s.cables.size(); ++c) {
     const CableSpec& cs = s.cables[c];
@@ -315,39 +422,55 @@ std::string AssemblyExecutor::Impl::prepare(const Scene& s, ModelLayout& layout)
     const int cable_index = static_cast<int>(net.cables.size());
     net.cables.push_back(spec);
     for (const ClipSpec& clip : cs.clips) {
-      if (!clip.position) {
+      const int g = clip.group ? static_cast<int>(*clip.group) : -1;
+      if (!clip.position && g < 0) {
         clip_index[c].push_back(-1);
         continue;
       }
-      const Matrix3d R = frame_from(clip.dir ? ev(*clip.dir) : Vector3d::UnitX(), clip.up ? std::optional<Vector3d>(ev(*clip.up)) : std::nullopt);
       cable::ClipSpec cc;
       cc.name = cs.name + "." + clip.name;
       cc.cable = cable_index;
       cc.arc_length = clip.arc_length;
       cc.type = clip.type == ClipType::fixed ? cable::ClipType::Fixed : clip.type == ClipType::ring ? cable::ClipType::Ring : cable::ClipType::Ball;
       cc.sliding = clip.sliding;
-      cc.pose = to_cable(iso(R, ev(*clip.position)));
+      cc.group = g;
+      Isometry3d in_group = Isometry3d::Identity();
+      if (g >= 0) {
+        // In the group frame: at its declared pose, else at the group origin with the group's
+        // orientation (the cables continue straight through a splice or a connector).
+        if (clip.position) {
+          const Matrix3d R = frame_from(clip.dir ? ev(*clip.dir) : Vector3d::UnitX(), clip.up ? std::optional<Vector3d>(ev(*clip.up)) : std::nullopt);
+          in_group = group_pose[static_cast<std::size_t>(g)].inverse() * iso(R * runtime_to_cable(), ev(*clip.position));
+        }
+        cc.pose = to_pose(in_group);
+      } else {
+        const Matrix3d R = frame_from(clip.dir ? ev(*clip.dir) : Vector3d::UnitX(), clip.up ? std::optional<Vector3d>(ev(*clip.up)) : std::nullopt);
+        cc.pose = to_pose(iso(R * runtime_to_cable(), ev(*clip.position)));
+      }
       clip_index[c].push_back(static_cast<int>(net.clips.size()));
+      clip_group.push_back(g);
+      clip_in_group.push_back(in_group);
       net.clips.push_back(cc);
     }
   }
-  if (!net.cables.empty()) {
-    auto m = cable::CableModel::create(std::move(net));
-    if (!m) return "cables: " + m.error().message;
-    auto solver = cable::CableSolver::create(std::move(m.value()));
-    if (!solver) return "cables: " + solver.error().message;
-    cable = std::make_unique<cable::CableSolver>(std::move(solver.value()));
-    const cable::SolveReport r = cable->solve();
-    if (!r.ok()) return std::string("the initial cable shape does not solve (") + cable::to_string(r.status) + "): " + r.message;
-    const auto& clips = cable->model().spec().clips;
-    for (std::size_t i = 0; i < clips.size(); ++i) st.clip_poses.push_back(clips[i].pose);
-    st.snapped.assign(clips.size(), -1);
-    for (std::size_t c = 0; c < s.cables.size(); ++c) {
-      CableLayout cl;
-      cl.cable = s.cables[c].name;
-      cl.node_arc_lengths = cable->shape(static_cast<int>(c)).arc_length;
-      layout.cables.push_back(cl);
-    }
+  if (net.cables.empty()) return "";
+  auto m = cable::CableModel::create(std::move(net));
+  if (!m) return "cables: " + m.error().message;
+  cable_model = m.value();
+  auto solver = cable::CableSolver::create(std::move(m.value()));
+  if (!solver) return "cables: " + solver.error().message;
+  cable = std::make_unique<cable::CableSolver>(std::move(solver.value()));
+  const cable::SolveReport r = cable->solve();
+  if (!r.ok()) return std::string("the initial cable shape does not solve (") + cable::to_string(r.status) + "): " + r.message;
+  st.clip_poses.resize(cable->model().spec().clips.size());
+  st.group_poses.resize(cable->model().spec().groups.size());
+  st.snapped.assign(st.clip_poses.size(), -1);
+  read_cable_poses();
+  for (std::size_t c = 0; c < s.cables.size(); ++c) {
+    CableLayout cl;
+    cl.cable = s.cables[c].name;
+    cl.node_arc_lengths = cable->shape(static_cast<int>(c)).arc_length;
+    layout.cables.push_back(cl);
   }
   return "";
 }
@@ -365,23 +488,52 @@ BeginResult AssemblyExecutor::begin(const Operation& operation, const ExecutionC
   st.op = operation;
   st.step_index = 0;
   st.feedback = context.state.feedback;
-  if (!context.state.manikins.empty()) st.feet_sliding = context.state.manikins[0].feet_sliding;
+  for (std::size_t m = 0; m < st.bodies.size() && m < context.state.manikins.size(); ++m)
+    st.bodies[m].feet_sliding = context.state.manikins[m].feet_sliding;
   st.last_force = -1.0;
   st.moved.reset();
+  st.reaches.clear();
+  st.involved.assign(st.bodies.size(), 0);
   auto fail = [](std::string m) { return BeginResult{false, std::move(m)}; };
+  auto check_clip = [&](const ClipRef& c) -> std::string {
+    const int n = I.net(c);
+    if (n < 0) return "clip " + context.scene.clip_name(c) + " has no pose: the coupled executor cannot place it";
+    const int g = I.clip_group[static_cast<std::size_t>(n)];
+    if (g >= 0 && I.group_free[static_cast<std::size_t>(g)])
+      return "clip " + context.scene.clip_name(c) + " belongs to the free clip group " + context.scene.clip_groups.at(static_cast<std::size_t>(g)).name +
+             ", whose pose the cable solves for: a hand cannot hold it";
+    return "";
+  };
   return std::visit(
       [&](const auto& k) -> BeginResult {
         using T = std::decay_t<decltype(k)>;
         if constexpr (std::is_same_v<T, GraspOp>) {
-          if (I.net(k.clip) < 0) return fail("clip " + context.scene.clip_name(k.clip) + " has no pose: the coupled executor cannot grasp it");
+          if (std::string e = check_clip(k.clip); !e.empty()) return fail(e);
+          const int m = static_cast<int>(k.hand.manikin);
+          st.involved.at(static_cast<std::size_t>(m)) = 1;
+          for (int h = 0; h < 2; ++h) {
+            if (k.hand.hand != Hand::both && hand_index(k.hand.hand) != h) continue;
+            Reach r;
+            r.manikin = m;
+            r.hand = h;
+            r.hold.active = true;
+            r.hold.clip = k.clip;
+            r.hold.offset = k.offset;
+            // Both hands at one offset: the left hand's is mirrored across the clip's x-z plane.
+            if (k.hand.hand == Hand::both && h == 1) r.hold.offset.y = -r.hold.offset.y;
+            r.hold.free_axis = k.free_axis;
+            r.hold.grip = grip_in_clip(h);
+            st.reaches.push_back(r);
+          }
           st.kind = OpKind::reach;
-          st.reach_hand = k.hand.hand == Hand::left ? Hand::left : Hand::right;
           st.steps = I.options.reach_frames;
           return {};
         } else if constexpr (std::is_same_v<T, MoveAlongOp> || std::is_same_v<T, MoveToOp> || std::is_same_v<T, SnapOp>) {
+          if (std::string e = check_clip(k.clip); !e.empty()) return fail(e);
           const int n = I.net(k.clip);
-          if (n < 0) return fail("clip " + context.scene.clip_name(k.clip) + " has no pose");
-          if (I.holders(k.clip).empty()) return fail("no hand holds " + context.scene.clip_name(k.clip));
+          const auto hs = I.holders(k.clip);
+          if (hs.empty()) return fail("no hand holds " + context.scene.clip_name(k.clip));
+          for (const auto& [m, h] : hs) st.involved.at(static_cast<std::size_t>(m)) = 1;
           st.kind = OpKind::motion;
           st.moved = k.clip;
           st.from = I.clip_runtime_pose(n);
@@ -426,21 +578,28 @@ BeginResult AssemblyExecutor::begin(const Operation& operation, const ExecutionC
           st.du = st.du_max;
           return {};
         } else if constexpr (std::is_same_v<T, ReleaseOp>) {
+          const std::size_t m = k.hand.manikin;
+          st.involved.at(m) = 1;
           st.kind = OpKind::single;
           for (int h = 0; h < 2; ++h)
-            if (k.hand.hand == Hand::both || hand_index(k.hand.hand) == h) st.hands[static_cast<std::size_t>(h)].active = false;
+            if (k.hand.hand == Hand::both || hand_index(k.hand.hand) == h) {
+              st.bodies[m].hands[static_cast<std::size_t>(h)].active = false;
+              st.bodies[m].supports[static_cast<std::size_t>(h)].active = false;
+            }
           return {};
         } else if constexpr (std::is_same_v<T, SupportOp>) {
           if (k.limb.kind != EntityKind::hand) return fail("support with a foot is not modelled by the coupled executor");
+          const std::size_t m = k.limb.index;
+          st.involved.at(m) = 1;
           const int h = hand_index(static_cast<Hand>(k.limb.sub));
           Support sup;
           sup.active = true;
           const SurfaceSpec* surf = k.surface.kind == EntityKind::surface ? &context.scene.surfaces.at(k.surface.index) : nullptr;
           if (surf && surf->geometry) {
             const GeometrySpec& g = context.scene.geometry.at(*surf->geometry);
-            const Vector3d n = em(g.rotation) * ev(surf->face);
-            sup.normal = n.normalized();
-            sup.point = ev(g.center) + 0.5 * std::abs(ev(surf->face).dot(ev(g.size))) * sup.normal;
+            const Vector3d face = ev(surf->face);
+            sup.normal = (em(g.rotation) * face).normalized();
+            sup.point = ev(g.center) + em(g.rotation) * (0.5 * face.cwiseProduct(ev(g.size)));
             sup.obstacle = g.name;
           } else if (surf) {
             sup.normal = ev(surf->normal);
@@ -452,15 +611,21 @@ BeginResult AssemblyExecutor::begin(const Operation& operation, const ExecutionC
             sup.obstacle = g.name;
           }
           if (k.at) sup.point = ev(*k.at);
-          st.supports[static_cast<std::size_t>(h)] = sup;
-          st.hands[static_cast<std::size_t>(h)].active = false;
+          st.bodies[m].supports[static_cast<std::size_t>(h)] = sup;
+          st.bodies[m].hands[static_cast<std::size_t>(h)].active = false;
           st.kind = OpKind::single;
           return {};
         } else if constexpr (std::is_same_v<T, WaitOp>) {
+          st.involved.assign(st.bodies.size(), 1);
           st.kind = OpKind::single;
           st.wait = k.duration;
           return {};
         } else if constexpr (std::is_same_v<T, LookAtOp>) {
+          for (std::size_t m = 0; m < st.bodies.size(); ++m)
+            if (!k.manikin || *k.manikin == m) {
+              st.involved[m] = 1;
+              st.bodies[m].gaze = ev(k.point);
+            }
           st.kind = OpKind::single;
           st.wait = 0.0;
           return {};
@@ -469,7 +634,7 @@ BeginResult AssemblyExecutor::begin(const Operation& operation, const ExecutionC
           st.kind = OpKind::instant;
           return {};
         } else {
-          st.feet_sliding = k.sliding;
+          for (Body& b : st.bodies) b.feet_sliding = k.sliding;
           st.kind = OpKind::instant;
           return {};
         }
@@ -492,40 +657,55 @@ NextResult AssemblyExecutor::next(Frame& frame, const ExecutionContext& context)
       r = I.solve(step, frame);
       break;
     case OpKind::reach: {
-      const GraspOp& g = std::get<GraspOp>(st.op.kind);
-      const int h = hand_index(st.reach_hand);
       if (st.step_index == 0) {
-        manikin::ManikinData data(*I.model);
-        manikin::forward_kinematics(*I.model, data, st.q);
-        const int f = I.model->frame_index(grip_frame(h)).value();
-        st.from = iso(data.frame_rotation[static_cast<std::size_t>(f)], data.frame_position[static_cast<std::size_t>(f)]);
-        Hold hold;
-        hold.clip = g.clip;
-        hold.offset = g.offset;
-        hold.free_axis = g.free_axis;
-        Hold saved = st.hands[static_cast<std::size_t>(h)];
-        st.hands[static_cast<std::size_t>(h)] = hold;
-        st.to = I.clip_runtime_pose(I.net(g.clip)) * I.clip_to_grip(h);
-        st.hands[static_cast<std::size_t>(h)] = saved;
-        st.hands[static_cast<std::size_t>(h)].active = false;
-        st.supports[static_cast<std::size_t>(h)].active = false;
+        for (Reach& reach : st.reaches) {
+          Body& b = st.bodies[static_cast<std::size_t>(reach.manikin)];
+          const manikin::ManikinModel& model = *I.models[static_cast<std::size_t>(reach.manikin)];
+          manikin::ManikinData data(model);
+          manikin::forward_kinematics(model, data, b.q);
+          const int f = model.frame_index(grip_frame(reach.hand)).value();
+          reach.from = iso(data.frame_rotation[static_cast<std::size_t>(f)], data.frame_position[static_cast<std::size_t>(f)]);
+          reach.to = I.clip_runtime_pose(I.net(reach.hold.clip)) * Impl::clip_to_grip(reach.hold);
+          b.hands[static_cast<std::size_t>(reach.hand)].active = false;
+          b.supports[static_cast<std::size_t>(reach.hand)].active = false;
+        }
       }
+      // Frames 1 .. steps-1 approach (the last of them puts the grip at the clip, its roll about
+      // the clip's dir free); frame `steps` locks the hand to the clip with that roll, and from
+      // then on the hand feels the cable.
       const int k = st.step_index + 1;
+      const int approach = std::max(1, st.steps - 1);
       step.parameter = static_cast<double>(k) / st.steps;
-      step.last = k == st.steps;
-      step.dt = (st.to.translation() - st.from.translation()).norm() / (2.0 * I.options.speed) / st.steps;
+      step.last = k >= st.steps;
+      double distance = 0.0;
+      for (const Reach& reach : st.reaches) distance = std::max(distance, (reach.to.translation() - reach.from.translation()).norm());
+      step.dt = distance / (2.0 * I.options.speed) / st.steps;
       if (step.last) {
-        Hold& hold = st.hands[static_cast<std::size_t>(h)];
-        hold.active = true;
-        hold.clip = g.clip;
-        hold.offset = g.offset;
-        hold.free_axis = g.free_axis;
+        for (const Reach& reach : st.reaches) {
+          Body& b = st.bodies[static_cast<std::size_t>(reach.manikin)];
+          Hold hold = reach.hold;
+          // The roll the approach ended with: the grip's x axis projected normal to the clip's dir.
+          const manikin::ManikinModel& model = *I.models[static_cast<std::size_t>(reach.manikin)];
+          manikin::ManikinData data(model);
+          manikin::forward_kinematics(model, data, b.q);
+          const int f = model.frame_index(grip_frame(reach.hand)).value();
+          const Matrix3d in_clip = I.clip_runtime_pose(I.net(hold.clip)).linear().transpose() * data.frame_rotation[static_cast<std::size_t>(f)];
+          Vector3d x = in_clip.col(0);
+          x.x() = 0.0;
+          if (x.norm() > 1e-6) {
+            hold.grip.col(2) = Vector3d::UnitX();
+            hold.grip.col(0) = x.normalized();
+            hold.grip.col(1) = hold.grip.col(2).cross(hold.grip.col(0));
+          }
+          b.hands[static_cast<std::size_t>(reach.hand)] = hold;
+        }
       } else {
-        step.reach = st.reach_hand;
-        step.reach_target = interpolate(st.from, st.to, step.parameter);
+        const double u = std::min(1.0, static_cast<double>(k) / approach);
+        for (const Reach& reach : st.reaches) step.reach.emplace_back(reach, interpolate(reach.from, reach.to, u));
       }
       r = I.solve(step, frame);
-      if (r.kind == NextKind::failed && step.last) st.hands[static_cast<std::size_t>(h)].active = false;
+      if (r.kind == NextKind::failed && step.last)
+        for (const Reach& reach : st.reaches) st.bodies[static_cast<std::size_t>(reach.manikin)].hands[static_cast<std::size_t>(reach.hand)].active = false;
       ++st.step_index;
       break;
     }
@@ -580,133 +760,199 @@ NextResult AssemblyExecutor::next(Frame& frame, const ExecutionContext& context)
 }
 
 NextResult AssemblyExecutor::Impl::solve(const Step& step, Frame& frame) {
-  posture::PostureProblem p;
-  p.world = &world;
-  p.clearance.margin = 0.005;
-  p.weights.previous_posture = 0.5;
-  for (int f = 0; f < 2; ++f) {
-    const char* sole = f == 0 ? "right_sole" : "left_sole";
-    const FootPlace& fp = st.feet[static_cast<std::size_t>(f)];
-    p.feet.push_back({f == 0 ? "right_foot" : "left_foot", sole, scene->floor_z.value_or(0.0), 0.6, st.feet_sliding, fp.x, fp.y, fp.yaw});
+  bool gaze_failed = false;
+  NextResult r = solve_once(step, frame, true, gaze_failed);
+  if (r.kind == NextKind::failed && gaze_failed) {
+    // The gaze is a wish, not a constraint of the task: without it the frame may be feasible.
+    Frame retry;
+    retry.index = frame.index;
+    retry.operation = frame.operation;
+    bool unused = false;
+    NextResult r2 = solve_once(step, retry, false, unused);
+    if (r2.kind != NextKind::failed) {
+      retry.notes.push_back("the gaze target could not be kept in view in this frame");
+      frame = std::move(retry);
+      return r2;
+    }
   }
-  std::vector<coupling::HeldClip> held;
+  return r;
+}
+
+NextResult AssemblyExecutor::Impl::solve_once(const Step& step, Frame& frame, bool with_gaze, bool& gaze_failed) {
   const Matrix3d M = runtime_to_cable();
-  for (int h = 0; h < 2; ++h) {
-    const Hold& hold = st.hands[static_cast<std::size_t>(h)];
-    if (st.supports[static_cast<std::size_t>(h)].active) {
-      const Support& s = st.supports[static_cast<std::size_t>(h)];
-      posture::SupportContact sc;
-      sc.label = h == 0 ? "right_hand" : "left_hand";
-      sc.frame = palm_frame(h);
-      sc.surface_point = s.point;
-      sc.surface_normal = s.normal;
-      if (!s.obstacle.empty()) sc.exempt_obstacles.push_back(s.obstacle);
-      p.supports.push_back(sc);
+  const std::size_t nm = st.bodies.size();
+  std::vector<coupling::ManikinPart> parts;
+  std::vector<int> part_manikin;
+  bool any_gaze = false;
+  for (std::size_t m = 0; m < nm; ++m) {
+    const Body& b = st.bodies[m];
+    // A manikin takes part in the frame when the operation concerns it, when its hands feel the
+    // cable (it may change), or when it has no state yet; the others stand still.
+    bool active = st.involved[m] != 0 || !b.last;
+    for (int h = 0; h < 2; ++h) {
+      const Hold& hold = b.hands[static_cast<std::size_t>(h)];
+      if (hold.active && st.snapped[static_cast<std::size_t>(net(hold.clip))] < 0) active = true;
     }
-    if (step.reach && hand_index(*step.reach) == h) {
-      p.frame_targets.push_back({h == 0 ? "right hand" : "left hand", grip_frame(h), step.reach_target, posture::RotationFreedom::none});
-      continue;
+    for (const auto& [reach, target] : step.reach)
+      if (reach.manikin == static_cast<int>(m)) active = true;
+    if (!active) continue;
+    coupling::ManikinPart part;
+    part.solver = postures[m].get();
+    posture::PostureProblem& p = part.problem;
+    p.world = &world;
+    p.clearance.margin = 0.005;
+    p.weights.previous_posture = 0.5;
+    for (int f = 0; f < 2; ++f) {
+      const FootPlace& fp = b.feet[static_cast<std::size_t>(f)];
+      p.feet.push_back({f == 0 ? "right_foot" : "left_foot", sole_frame(f), scene->floor_z.value_or(0.0), 0.6, b.feet_sliding, fp.x, fp.y, fp.yaw});
     }
-    if (!hold.active) continue;
-    const int n = net(hold.clip);
-    const Isometry3d c2g = clip_to_grip(h);
-    const bool moved = step.moved && *step.moved == hold.clip;
-    const Isometry3d clip_rt = moved ? step.clip_target : clip_runtime_pose(n);
-    const std::vector<int> hs = holders(hold.clip);
-    posture::RotationFreedom freedom = posture::RotationFreedom::none;
-    if (hold.free_axis) {
-      const Vector3d a = grip_in_clip(h == 1 ? Hand::left : Hand::right).transpose() * ev(*hold.free_axis);
-      for (int axis = 0; axis < 3; ++axis)
-        if (std::abs(a[axis]) > 0.999)
-          freedom = axis == 0 ? posture::RotationFreedom::about_x : axis == 1 ? posture::RotationFreedom::about_y : posture::RotationFreedom::about_z;
+    if (with_gaze && b.gaze) {
+      // The point looked at stays inside the gaze cone: a point on the eyes' x axis at the target's
+      // distance is guided to the target within distance · sin(cone).
+      manikin::ManikinData data(*models[m]);
+      manikin::forward_kinematics(*models[m], data, b.q);
+      const int fe = models[m]->frame_index("eyes").value();
+      const double d = std::max(0.2, (*b.gaze - data.frame_position[static_cast<std::size_t>(fe)]).norm());
+      p.guided_points.push_back({"gaze", "eyes", Vector3d(d, 0, 0), *b.gaze, d * std::sin(kGazeCone)});
+      any_gaze = true;
     }
-    if (moved && step.tolerance > 0 && hs.size() == 1 && freedom == posture::RotationFreedom::none) {
-      // The clip may deviate from the path by the tolerance: its point and two axis points are guided.
-      const Isometry3d g2c = c2g.inverse();
-      const double lever = 0.1;
-      for (const Vector3d& o : {Vector3d(0, 0, 0), Vector3d(lever, 0, 0), Vector3d(0, 0, lever)})
-        p.guided_points.push_back({"clip", grip_frame(h), g2c * o, clip_rt * o, step.tolerance});
-    } else {
-      p.frame_targets.push_back({h == 0 ? "right hand" : "left hand", grip_frame(h), clip_rt * c2g, freedom});
+    for (int h = 0; h < 2; ++h) {
+      const Hold& hold = b.hands[static_cast<std::size_t>(h)];
+      if (b.supports[static_cast<std::size_t>(h)].active) {
+        const Support& s = b.supports[static_cast<std::size_t>(h)];
+        posture::SupportContact sc;
+        sc.label = h == 0 ? "right_hand" : "left_hand";
+        sc.frame = palm_frame(h);
+        sc.surface_point = s.point;
+        sc.surface_normal = s.normal;
+        if (!s.obstacle.empty()) sc.exempt_obstacles.push_back(s.obstacle);
+        p.supports.push_back(sc);
+      }
+      bool reaching = false;
+      for (const auto& [reach, target] : step.reach)
+        if (reach.manikin == static_cast<int>(m) && reach.hand == h) {
+          // The hand may roll about the clip's dir while it approaches: the posture chooses the
+          // grip's roll, which the grasp keeps.
+          p.frame_targets.push_back({hand_label(static_cast<int>(m), h), grip_frame(h), target, posture::RotationFreedom::about_z});
+          reaching = true;
+        }
+      if (reaching || !hold.active) continue;
+      const int n = net(hold.clip);
+      const Isometry3d c2g = clip_to_grip(hold);
+      const bool moved = step.moved && *step.moved == hold.clip;
+      const Isometry3d clip_rt = moved ? step.clip_target : clip_runtime_pose(n);
+      const std::size_t holder_count = holders(hold.clip).size();
+      const posture::RotationFreedom freedom = freedom_of(hold);
+      if (moved && step.tolerance > 0 && holder_count == 1 && freedom == posture::RotationFreedom::none) {
+        // The clip may deviate from the path by the tolerance: its point and two axis points are guided.
+        const Isometry3d g2c = c2g.inverse();
+        const double lever = 0.1;
+        for (const Vector3d& o : {Vector3d(0, 0, 0), Vector3d(lever, 0, 0), Vector3d(0, 0, lever)})
+          p.guided_points.push_back({"clip", grip_frame(h), g2c * o, clip_rt * o, step.tolerance});
+      } else {
+        p.frame_targets.push_back({hand_label(static_cast<int>(m), h), grip_frame(h), clip_rt * c2g, freedom});
+      }
+      coupling::HeldClip hc;
+      hc.handle = handle_of(n);
+      hc.hand_frame = grip_frame(h);
+      // grip -> clip (runtime) -> clip (cable) -> handle
+      hc.hand_to_clip = c2g.inverse() * iso(M, Vector3d::Zero()) * clip_offset(n).inverse();
+      hc.share = 1.0 / static_cast<double>(holder_count);
+      hc.loaded = st.snapped[static_cast<std::size_t>(n)] < 0;
+      part.held.push_back(hc);
+      if (moved && cable) set_cable_pose(hc.handle, to_pose(handle_for(n, clip_rt)));
+      if (step.snap_force.squaredNorm() > 0) {
+        posture::ExternalLoad snap;
+        snap.label = "snap";
+        snap.frame = grip_frame(h);
+        snap.constant.force = step.snap_force * hc.share;
+        p.loads.push_back(snap);
+      }
     }
-    coupling::HeldClip hc;
-    hc.handle = cable::Handle::clip(n);
-    hc.hand_frame = grip_frame(h);
-    hc.hand_to_clip = c2g.inverse() * iso(M, Vector3d::Zero());
-    hc.share = 1.0 / static_cast<double>(hs.size());
-    hc.loaded = st.snapped[static_cast<std::size_t>(n)] < 0;
-    held.push_back(hc);
-    if (moved && cable) cable->set_clip_pose(n, to_cable(clip_rt));
-    if (step.snap_force.squaredNorm() > 0) {
-      posture::ExternalLoad snap;
-      snap.label = "snap";
-      snap.frame = grip_frame(h);
-      snap.constant.force = step.snap_force * hc.share;
-      p.loads.push_back(snap);
-    }
+    if (b.have_posture) part.start = b.warm;
+    else part.start.configuration = b.q;
+    part.start.previous_configuration = b.q;
+    parts.push_back(std::move(part));
+    part_manikin.push_back(static_cast<int>(m));
   }
-  posture::PostureStart start;
-  if (st.have_posture) start = st.warm;
-  else start.configuration = st.q;
-  start.previous_configuration = st.q;
+
   coupling::CouplingSettings cs;
   cs.feedback = st.feedback;
   cs.max_iterations = options.max_coupling_iterations;
-  coupling::CoupledFrameResult r;
+  coupling::CoupledSceneResult r;
   if (cable) {
-    coupling::CoupledFrameSolver solver(*cable, *posture);
-    r = solver.solve(p, held, start, cs);
+    r = coupling::solve_scene(*cable, parts, cs, &st.cable_log);
   } else {
-    r.posture = posture->solve(p, start);
-    r.converged = r.posture.ok();
+    r.converged = true;
     r.iterations = 1;
-    if (!r.converged) r.message = std::string("posture ") + posture::status_name(r.posture.status) + ": " + r.posture.message;
+    r.manikins.resize(parts.size());
+    for (std::size_t t = 0; t < parts.size() && r.converged; ++t) {
+      r.manikins[t].posture = parts[t].solver->solve(parts[t].problem, parts[t].start);
+      r.posture_iterations += r.manikins[t].posture.iterations;
+      if (!r.manikins[t].posture.ok()) {
+        r.converged = false;
+        r.failed_manikin = static_cast<int>(t);
+        r.message = std::string("posture ") + posture::status_name(r.manikins[t].posture.status) + ": " + r.manikins[t].posture.message;
+        for (const auto& inf : r.manikins[t].posture.infeasibility) r.message += "; " + inf.explanation;
+      }
+    }
   }
   if (!r.converged) {
     std::string m = r.message;
-    for (const auto& inf : r.posture.infeasibility)
-      if (m.find(inf.explanation) == std::string::npos) m += "; " + inf.explanation;
+    if (r.failed_manikin >= 0) {
+      for (const auto& inf : r.manikins[static_cast<std::size_t>(r.failed_manikin)].posture.infeasibility)
+        if (m.find(inf.explanation) == std::string::npos) m += "; " + inf.explanation;
+      if (nm > 1) m = "manikin " + scene->manikins[static_cast<std::size_t>(part_manikin[static_cast<std::size_t>(r.failed_manikin)])].name + ": " + m;
+      gaze_failed = any_gaze && m.find("gaze") != std::string::npos;
+    }
     if (cable && !r.cable.ok() && m.find("cable") == std::string::npos) m += "; cable: " + r.cable.message;
     if (step.moved) m += " (at " + num(step.parameter * 100, 3) + " % of the motion)";
     // Keep the cable where the last converged frame left it.
-    if (cable)
-      for (std::size_t i = 0; i < st.clip_poses.size(); ++i) cable->set_clip_pose(static_cast<int>(i), st.clip_poses[i]);
+    if (cable) write_cable_poses();
     return {NextKind::failed, m};
   }
   if (cable && r.cable.ok() && !r.cable.stable)
     frame.notes.push_back("the cable equilibrium is unstable (" + std::to_string(r.cable.negative_eigenvalues) + " negative eigenvalues)");
-  st.q = r.posture.configuration;
-  st.warm = posture::warm_start(r.posture);
-  st.have_posture = true;
-  if (st.feet_sliding) {
-    manikin::ManikinData data(*model);
-    manikin::forward_kinematics(*model, data, st.q);
-    for (int f = 0; f < 2; ++f) {
-      const int fi = model->frame_index(f == 0 ? "right_sole" : "left_sole").value();
-      const Vector3d pp = data.frame_position[static_cast<std::size_t>(fi)];
-      const Vector3d x = data.frame_rotation[static_cast<std::size_t>(fi)].col(0);
-      st.feet[static_cast<std::size_t>(f)] = {pp.x(), pp.y(), std::atan2(x.y(), x.x())};
+  double posture_residual = 0.0;
+  bool posture_ok = true;
+  for (std::size_t t = 0; t < parts.size(); ++t) {
+    const std::size_t m = static_cast<std::size_t>(part_manikin[t]);
+    Body& b = st.bodies[m];
+    const posture::PostureResult& pr = r.manikins[t].posture;
+    posture_residual = std::max(posture_residual, pr.max_equality_violation);
+    posture_ok = posture_ok && pr.ok();
+    b.q = pr.configuration;
+    b.warm = posture::warm_start(pr);
+    b.have_posture = true;
+    if (b.feet_sliding) {
+      manikin::ManikinData data(*models[m]);
+      manikin::forward_kinematics(*models[m], data, b.q);
+      for (int f = 0; f < 2; ++f) {
+        const int fi = models[m]->frame_index(sole_frame(f)).value();
+        const Vector3d pp = data.frame_position[static_cast<std::size_t>(fi)];
+        const Vector3d x = data.frame_rotation[static_cast<std::size_t>(fi)].col(0);
+        b.feet[static_cast<std::size_t>(f)] = {pp.x(), pp.y(), std::atan2(x.y(), x.x())};
+      }
     }
+    b.last = manikin_frame(static_cast<int>(m), pr);
   }
-  if (cable)
-    for (std::size_t i = 0; i < st.clip_poses.size(); ++i) st.clip_poses[i] = cable->pose(cable::Handle::clip(static_cast<int>(i)));
+  if (cable) read_cable_poses();
   st.time += step.dt;
-  fill(frame, r, step);
+  fill(frame, step, r.iterations, r.pose_change, r.wrench_change, r.cable_iterations, r.posture_iterations, cable ? &r.cable : nullptr,
+       posture_residual, posture_ok);
   return {step.last ? NextKind::last_frame : NextKind::frame, ""};
 }
 
-void AssemblyExecutor::Impl::fill(Frame& frame, const coupling::CoupledFrameResult& r, const Step& step) {
-  frame.parameter = std::clamp(step.parameter, 0.0, 1.0);
-  frame.time = st.time;
+ManikinFrame AssemblyExecutor::Impl::manikin_frame(int m, const posture::PostureResult& pr) const {
+  const manikin::ManikinModel& model = *models[static_cast<std::size_t>(m)];
   ManikinFrame mf;
-  mf.manikin = 0;
-  const posture::PostureResult& pr = r.posture;
+  mf.manikin = static_cast<std::uint32_t>(m);
   mf.joint_values.assign(pr.configuration.data(), pr.configuration.data() + pr.configuration.size());
   mf.joint_torques.assign(pr.joint_torques.data(), pr.joint_torques.data() + pr.joint_torques.size());
   mf.joint_loads.assign(pr.joint_loads.data(), pr.joint_loads.data() + pr.joint_loads.size());
-  manikin::ManikinData data(*model);
-  manikin::forward_kinematics(*model, data, pr.configuration);
-  for (int i = 0; i < model->dof(); ++i)
+  manikin::ManikinData data(model);
+  manikin::forward_kinematics(model, data, pr.configuration);
+  for (int i = 0; i < model.dof(); ++i)
     mf.link_poses.push_back({rv(data.link_position[static_cast<std::size_t>(i)]), rm(data.link_rotation[static_cast<std::size_t>(i)])});
   mf.com = rv(pr.centre_of_mass);
   std::array<double, 6> b{};
@@ -725,7 +971,16 @@ void AssemblyExecutor::Impl::fill(Frame& frame, const coupling::CoupledFrameResu
                       {"contact_moment", t.contact_moment}, {"contact_force", t.contact_force},
                       {"support_force", t.support_force},   {"previous_posture", t.previous_posture}};
   mf.comfort = t.total;
-  frame.manikins.push_back(std::move(mf));
+  return mf;
+}
+
+void AssemblyExecutor::Impl::fill(Frame& frame, const Step& step, int iterations, double pose_change, double wrench_change,
+                                  int cable_iterations, int posture_iterations, const cable::SolveReport* report,
+                                  double posture_residual, bool posture_ok) {
+  frame.parameter = std::clamp(step.parameter, 0.0, 1.0);
+  frame.time = st.time;
+  for (const Body& b : st.bodies)
+    if (b.last) frame.manikins.push_back(*b.last);
   if (cable) {
     for (std::size_t c = 0; c < scene->cables.size(); ++c) {
       CableFrame cf;
@@ -733,8 +988,8 @@ void AssemblyExecutor::Impl::fill(Frame& frame, const coupling::CoupledFrameResu
       const cable::CableShape sh = cable->shape(static_cast<int>(c));
       for (const Vector3d& x : sh.nodes) cf.nodes.push_back(rv(x));
       for (const Eigen::Quaterniond& q : sh.frames) cf.edge_frames.push_back(rm(q.toRotationMatrix()));
-      if (scene->cables.size() == 1) cf.energy = r.cable.energy;
-      cf.stable = r.cable.stable;
+      if (scene->cables.size() == 1 && report) cf.energy = report->energy;
+      if (report) cf.stable = report->stable;
       frame.cables.push_back(std::move(cf));
     }
     const std::vector<cable::ClipWrench> w = cable->clip_wrenches();
@@ -763,26 +1018,26 @@ void AssemblyExecutor::Impl::fill(Frame& frame, const coupling::CoupledFrameResu
   }
   SolverStats cs;
   cs.solver = "coupling";
-  cs.iterations = r.iterations;
-  cs.residual = r.pose_change;
-  cs.converged = r.converged;
-  cs.extra["wrench_change"] = r.wrench_change;
+  cs.iterations = iterations;
+  cs.residual = pose_change;
+  cs.converged = true;
+  cs.extra["wrench_change"] = wrench_change;
   cs.extra["feedback"] = st.feedback ? 1.0 : 0.0;
   frame.solvers.push_back(cs);
-  if (cable) {
+  if (report) {
     SolverStats c;
     c.solver = "cable";
-    c.iterations = r.cable_iterations;
-    c.residual = r.cable.residual;
-    c.converged = r.cable.ok();
-    c.extra["negative_eigenvalues"] = r.cable.negative_eigenvalues;
+    c.iterations = cable_iterations;
+    c.residual = report->residual;
+    c.converged = report->ok();
+    c.extra["negative_eigenvalues"] = report->negative_eigenvalues;
     frame.solvers.push_back(c);
   }
   SolverStats ps;
   ps.solver = "posture";
-  ps.iterations = r.posture_iterations;
-  ps.residual = pr.max_equality_violation;
-  ps.converged = pr.ok();
+  ps.iterations = posture_iterations;
+  ps.residual = posture_residual;
+  ps.converged = posture_ok;
   frame.solvers.push_back(ps);
 }
 
@@ -791,12 +1046,16 @@ std::unique_ptr<ExecutorSnapshot> AssemblyExecutor::snapshot() const { return st
 void AssemblyExecutor::restore(const ExecutorSnapshot& snapshot) {
   const auto* s = dynamic_cast<const Snapshot*>(&snapshot);
   if (s == nullptr) return;
-  impl_->st = s->state;
-  // The cable is re-solved from its current state at the restored clip poses (a warm start, not
-  // a bit-exact copy of the Newton state; docs/coupling.md §6).
-  if (impl_->cable) {
-    for (std::size_t i = 0; i < impl_->st.clip_poses.size(); ++i) impl_->cable->set_clip_pose(static_cast<int>(i), impl_->st.clip_poses[i]);
-    impl_->cable->solve();
+  Impl& I = *impl_;
+  I.st = s->state;
+  // The cable solver cannot be copied: a fresh one from the same model, solved as in prepare(),
+  // replays every call since then, which rebuilds its state bit for bit (docs/coupling.md §5).
+  if (I.cable && I.cable_model) {
+    auto solver = cable::CableSolver::create(*I.cable_model);
+    if (!solver) return;  // cannot happen: the same model was accepted by prepare()
+    I.cable = std::make_unique<cable::CableSolver>(std::move(solver.value()));
+    I.cable->solve();
+    coupling::replay(*I.cable, I.st.cable_log);
   }
 }
 

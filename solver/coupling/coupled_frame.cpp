@@ -88,60 +88,97 @@ std::string format(double v) {
 
 }  // namespace
 
-CoupledFrameResult CoupledFrameSolver::solve(const posture::PostureProblem& problem, const std::vector<HeldClip>& held,
-                                             const posture::PostureStart& start, const CouplingSettings& settings) {
-  CoupledFrameResult result;
-  const manikin::ManikinModel& model = posture_->model();
-  manikin::ManikinData data(model);
+void replay(cable::CableSolver& cable, const CableLog& log) {
+  for (const CableCall& c : log) {
+    switch (c.kind) {
+      case CableCall::Kind::set_pose: cable.set_pose(c.handle, c.pose); break;
+      case CableCall::Kind::solve: cable.solve(); break;
+      case CableCall::Kind::stiffness: (void)cable.stiffness(c.handles); break;
+    }
+  }
+}
 
-  // Unique handles and their first holder.
+CoupledSceneResult solve_scene(cable::CableSolver& cable, const std::vector<ManikinPart>& parts, const CouplingSettings& settings,
+                               CableLog* log) {
+  CoupledSceneResult result;
+  result.manikins.resize(parts.size());
+  std::vector<manikin::ManikinData> data;
+  data.reserve(parts.size());
+  for (const ManikinPart& part : parts) data.emplace_back(part.solver->model());
+
+  // Unique handles over all manikins and their first holder (part, held index).
+  struct Holder {
+    std::size_t part = 0, held = 0;
+    int frame = -1;
+    int slot = -1;
+  };
   std::vector<HandleSlot> slots;
-  std::vector<int> slot_of(held.size(), -1);
-  std::vector<int> frame_of(held.size(), -1);
-  for (std::size_t i = 0; i < held.size(); ++i) {
-    auto f = model.frame_index(held[i].hand_frame);
-    if (!f) {
-      result.message = "unknown hand frame '" + held[i].hand_frame + "'";
-      return result;
+  std::vector<std::vector<Holder>> holders(parts.size());
+  std::vector<std::pair<std::size_t, std::size_t>> first_holder;
+  for (std::size_t t = 0; t < parts.size(); ++t) {
+    for (std::size_t i = 0; i < parts[t].held.size(); ++i) {
+      const HeldClip& h = parts[t].held[i];
+      auto f = parts[t].solver->model().frame_index(h.hand_frame);
+      if (!f) {
+        result.message = "unknown hand frame '" + h.hand_frame + "'";
+        result.failed_manikin = static_cast<int>(t);
+        return result;
+      }
+      int s = -1;
+      for (std::size_t k = 0; k < slots.size(); ++k)
+        if (same_handle(slots[k].handle, h.handle)) s = static_cast<int>(k);
+      if (s < 0) {
+        slots.push_back({h.handle, static_cast<int>(first_holder.size())});
+        first_holder.emplace_back(t, i);
+        s = static_cast<int>(slots.size()) - 1;
+      }
+      holders[t].push_back({t, i, f.value(), s});
     }
-    frame_of[i] = f.value();
-    int s = -1;
-    for (std::size_t k = 0; k < slots.size(); ++k)
-      if (same_handle(slots[k].handle, held[i].handle)) s = static_cast<int>(k);
-    if (s < 0) {
-      slots.push_back({held[i].handle, static_cast<int>(i)});
-      s = static_cast<int>(slots.size()) - 1;
-    }
-    slot_of[i] = s;
   }
   std::vector<cable::Handle> handles;
   for (const HandleSlot& s : slots) handles.push_back(s.handle);
+  auto hand_pose = [&](std::size_t t, int frame) {
+    Eigen::Isometry3d hand = Eigen::Isometry3d::Identity();
+    hand.linear() = data[t].frame_rotation[static_cast<std::size_t>(frame)];
+    hand.translation() = data[t].frame_position[static_cast<std::size_t>(frame)];
+    return hand;
+  };
 
   std::vector<Eigen::Isometry3d> poses(slots.size());
-  for (std::size_t k = 0; k < slots.size(); ++k) poses[k] = to_isometry(cable_->pose(slots[k].handle));
+  for (std::size_t k = 0; k < slots.size(); ++k) poses[k] = to_isometry(cable.pose(slots[k].handle));
 
-  posture::PostureStart posture_start = start;
+  std::vector<posture::PostureStart> starts;
+  for (const ManikinPart& part : parts) starts.push_back(part.start);
   std::vector<Vector6d> previous_wrench;
   std::vector<Eigen::Isometry3d> previous_pose;
   bool have_posture = false;
-  std::vector<std::shared_ptr<const HeldClipWrench>> last_model(held.size());
+  std::vector<std::vector<std::shared_ptr<const HeldClipWrench>>> last_model(parts.size());
+  for (std::size_t t = 0; t < parts.size(); ++t) last_model[t].resize(parts[t].held.size());
+  auto feels_cable = [&](std::size_t t) {
+    if (!settings.feedback) return false;
+    for (const HeldClip& h : parts[t].held)
+      if (h.loaded) return true;
+    return false;
+  };
 
   for (int it = 0; it <= settings.max_iterations; ++it) {
     // 1. Cable at the current clip poses.
     for (std::size_t k = 0; k < slots.size(); ++k) {
-      if (auto e = cable_->set_pose(slots[k].handle, to_cable_pose(poses[k]))) {
+      if (log) log->push_back({CableCall::Kind::set_pose, slots[k].handle, to_cable_pose(poses[k]), {}});
+      if (auto e = cable.set_pose(slots[k].handle, to_cable_pose(poses[k]))) {
         result.message = "cable: " + e->message;
         return result;
       }
     }
-    result.cable = cable_->solve();
+    if (log) log->push_back({CableCall::Kind::solve, {}, {}, {}});
+    result.cable = cable.solve();
     result.cable_iterations += result.cable.iterations;
     if (!result.cable.ok()) {
       result.message = std::string("cable solve failed (") + cable::to_string(result.cable.status) + "): " + result.cable.message;
       return result;
     }
     std::vector<Vector6d> wrench(slots.size());
-    for (std::size_t k = 0; k < slots.size(); ++k) wrench[k] = as_vector(cable_->handle_wrench(slots[k].handle));
+    for (std::size_t k = 0; k < slots.size(); ++k) wrench[k] = as_vector(cable.handle_wrench(slots[k].handle));
 
     // 2. Converged? (poses and wrenches of two successive iterations agree)
     if (have_posture) {
@@ -164,59 +201,68 @@ CoupledFrameResult CoupledFrameSolver::solve(const posture::PostureProblem& prob
       if (it == settings.max_iterations) break;
     }
 
-    // 3. Stiffness and the posture solve with the linearised cable.
+    // 3. Stiffness and the posture solves with the linearised cable.
     Eigen::MatrixXd K = Eigen::MatrixXd::Zero(6 * static_cast<Eigen::Index>(slots.size()), 6 * static_cast<Eigen::Index>(slots.size()));
     if (settings.feedback && settings.exact_stiffness && !slots.empty()) {
-      auto k = cable_->stiffness(handles);
+      if (log) log->push_back({CableCall::Kind::stiffness, {}, {}, handles});
+      auto k = cable.stiffness(handles);
       if (!k) {
         result.message = "cable stiffness: " + k.error().message;
         return result;
       }
       K = k.value();
     }
-    posture::PostureProblem p = problem;
-    if (settings.feedback) {
-      for (std::size_t i = 0; i < held.size(); ++i) {
-        if (!held[i].loaded) continue;
-        const int s = slot_of[i];
-        const Matrix6d Kss = K.block<6, 6>(6 * s, 6 * s);
-        posture::ExternalLoad load;
-        load.label = "cable at " + held[i].hand_frame;
-        load.frame = held[i].hand_frame;
-        auto m = std::make_shared<HeldClipWrench>(poses[static_cast<std::size_t>(s)], wrench[static_cast<std::size_t>(s)], Kss,
-                                                  held[i].hand_to_clip, held[i].share);
-        last_model[i] = m;
-        load.model = m;
-        p.loads.push_back(std::move(load));
+    for (std::size_t t = 0; t < parts.size(); ++t) {
+      // A manikin that does not feel the cable has the same posture in every iteration.
+      if (have_posture && !feels_cable(t)) continue;
+      posture::PostureProblem p = parts[t].problem;
+      if (settings.feedback) {
+        for (const Holder& h : holders[t]) {
+          const HeldClip& held = parts[t].held[h.held];
+          if (!held.loaded) continue;
+          const int s = h.slot;
+          const Matrix6d Kss = K.block<6, 6>(6 * s, 6 * s);
+          posture::ExternalLoad load;
+          load.label = "cable at " + held.hand_frame;
+          load.frame = held.hand_frame;
+          auto m = std::make_shared<HeldClipWrench>(poses[static_cast<std::size_t>(s)], wrench[static_cast<std::size_t>(s)], Kss,
+                                                    held.hand_to_clip, held.share);
+          last_model[t][h.held] = m;
+          load.model = m;
+          p.loads.push_back(std::move(load));
+        }
       }
+      ManikinOutcome& out = result.manikins[t];
+      out.posture = parts[t].solver->solve(p, starts[t]);
+      result.posture_iterations += out.posture.iterations;
+      ++out.solves;
+      // A feasible posture at the optimiser's iteration cap is used (its constraints hold; only the
+      // comfort optimum is not certified); infeasible and invalid problems stop the frame.
+      const bool usable = out.posture.ok() || (out.posture.status == posture::PostureStatus::not_converged &&
+                                               out.posture.max_equality_violation <= 1e-6 &&
+                                               out.posture.max_inequality_violation <= 1e-6);
+      if (!usable) {
+        result.message = std::string("posture ") + posture::status_name(out.posture.status) + ": " + out.posture.message;
+        for (const auto& inf : out.posture.infeasibility) result.message += "; " + inf.explanation;
+        result.failed_manikin = static_cast<int>(t);
+        return result;
+      }
+      starts[t] = posture::warm_start(out.posture);
+      starts[t].previous_configuration = parts[t].start.previous_configuration;
+      manikin::forward_kinematics(parts[t].solver->model(), data[t], out.posture.configuration);
     }
-    result.posture = posture_->solve(p, posture_start);
-    result.posture_iterations += result.posture.iterations;
     ++result.iterations;
-    // A feasible posture at the optimiser's iteration cap is used (its constraints hold; only the
-    // comfort optimum is not certified); infeasible and invalid problems stop the frame.
-    const bool usable = result.posture.ok() || (result.posture.status == posture::PostureStatus::not_converged &&
-                                                result.posture.max_equality_violation <= 1e-6 &&
-                                                result.posture.max_inequality_violation <= 1e-6);
-    if (!usable) {
-      result.message = std::string("posture ") + posture::status_name(result.posture.status) + ": " + result.posture.message;
-      for (const auto& inf : result.posture.infeasibility) result.message += "; " + inf.explanation;
-      return result;
-    }
-    posture_start = posture::warm_start(result.posture);
-    posture_start.previous_configuration = start.previous_configuration;
     have_posture = true;
     previous_pose = poses;
     previous_wrench = wrench;
 
     // 4. New clip poses from the hands.
-    manikin::forward_kinematics(model, data, result.posture.configuration);
     for (std::size_t k = 0; k < slots.size(); ++k) {
-      const int i = slots[k].first_holder;
-      Eigen::Isometry3d hand = Eigen::Isometry3d::Identity();
-      hand.linear() = data.frame_rotation[static_cast<std::size_t>(frame_of[static_cast<std::size_t>(i)])];
-      hand.translation() = data.frame_position[static_cast<std::size_t>(frame_of[static_cast<std::size_t>(i)])];
-      poses[k] = hand * held[static_cast<std::size_t>(i)].hand_to_clip;
+      const auto [t, i] = first_holder[static_cast<std::size_t>(slots[k].first_holder)];
+      int frame = -1;
+      for (const Holder& h : holders[t])
+        if (h.held == i) frame = h.frame;
+      poses[k] = hand_pose(t, frame) * parts[t].held[i].hand_to_clip;
     }
     if (slots.empty()) {
       result.converged = true;
@@ -224,27 +270,46 @@ CoupledFrameResult CoupledFrameSolver::solve(const posture::PostureProblem& prob
     }
   }
 
-  // Report, from the final posture and the cable at the final clip poses.
-  manikin::forward_kinematics(model, data, result.posture.configuration);
-  for (std::size_t i = 0; i < held.size(); ++i) {
-    HeldClipResult h;
-    h.held = held[i];
-    const int s = slot_of[i];
-    h.clip_pose = poses[static_cast<std::size_t>(s)];
-    h.on_cable = cable_->handle_wrench(held[i].handle);
-    if (settings.feedback && held[i].loaded) {
-      Eigen::Isometry3d hand = Eigen::Isometry3d::Identity();
-      hand.linear() = data.frame_rotation[static_cast<std::size_t>(frame_of[i])];
-      hand.translation() = data.frame_position[static_cast<std::size_t>(frame_of[i])];
+  // Report, from the final postures and the cable at the final clip poses.
+  for (std::size_t t = 0; t < parts.size(); ++t) {
+    for (const Holder& h : holders[t]) {
+      const HeldClip& held = parts[t].held[h.held];
+      HeldClipResult r;
+      r.held = held;
+      r.clip_pose = poses[static_cast<std::size_t>(h.slot)];
+      r.on_cable = cable.handle_wrench(held.handle);
       // The load the posture solve applied (its linearisation about the previous clip pose).
-      if (last_model[i]) h.on_hand = last_model[i]->wrench(hand, nullptr);
+      if (settings.feedback && held.loaded && last_model[t][h.held]) r.on_hand = last_model[t][h.held]->wrench(hand_pose(t, h.frame), nullptr);
+      result.manikins[t].held.push_back(r);
     }
-    result.held.push_back(h);
   }
   if (!result.converged && result.message.empty())
     result.message = "coupling did not converge after " + std::to_string(result.iterations) + " iterations: clip pose change " +
                      format(result.pose_change) + " m, relative wrench change " + format(result.wrench_change) + " (tolerances " +
                      format(settings.position_tolerance) + " m, " + format(settings.relative_wrench_tolerance) + ")";
+  return result;
+}
+
+CoupledFrameResult CoupledFrameSolver::solve(const posture::PostureProblem& problem, const std::vector<HeldClip>& held,
+                                             const posture::PostureStart& start, const CouplingSettings& settings) {
+  std::vector<ManikinPart> parts(1);
+  parts[0].solver = posture_;
+  parts[0].problem = problem;
+  parts[0].held = held;
+  parts[0].start = start;
+  CoupledSceneResult s = solve_scene(*cable_, parts, settings);
+  CoupledFrameResult result;
+  result.converged = s.converged;
+  result.message = std::move(s.message);
+  result.iterations = s.iterations;
+  result.cable_iterations = s.cable_iterations;
+  result.posture_iterations = s.posture_iterations;
+  result.pose_change = s.pose_change;
+  result.wrench_change = s.wrench_change;
+  result.pose_change_history = std::move(s.pose_change_history);
+  result.cable = std::move(s.cable);
+  result.posture = std::move(s.manikins[0].posture);
+  result.held = std::move(s.manikins[0].held);
   return result;
 }
 

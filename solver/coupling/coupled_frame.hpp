@@ -86,6 +86,58 @@ struct CoupledFrameResult {
 Eigen::Isometry3d to_isometry(const cable::Pose& pose);
 cable::Pose to_cable_pose(const Eigen::Isometry3d& pose);
 
+// A call that changes the cable solver's state. The solver cannot be copied, so a snapshot of a
+// run keeps the calls since the solver was created: replaying them on a fresh solver built from
+// the same model rebuilds the state bit for bit (every call is deterministic).
+struct CableCall {
+  enum class Kind { set_pose, solve, stiffness };
+  Kind kind = Kind::solve;
+  cable::Handle handle;
+  cable::Pose pose;
+  std::vector<cable::Handle> handles;  // stiffness
+};
+using CableLog = std::vector<CableCall>;
+
+// The logged calls, on `cable` (fresh, or in the state the log started from).
+void replay(cable::CableSolver& cable, const CableLog& log);
+
+// One manikin of a scene frame: its posture solver, its problem without the cable loads, the
+// clips its hands hold, and its warm start.
+struct ManikinPart {
+  posture::PostureSolver* solver = nullptr;
+  posture::PostureProblem problem;
+  std::vector<HeldClip> held;
+  posture::PostureStart start;
+};
+
+struct ManikinOutcome {
+  posture::PostureResult posture;
+  std::vector<HeldClipResult> held;
+  int solves = 0;  // posture solves of this manikin in the frame
+};
+
+// A frame of several manikins sharing the cable network: one cable solve per iteration, then every
+// manikin whose hands feel the cable solves its posture with its own blocks of K (the coupling
+// between two manikins through the cable enters through the iteration, not through K).
+struct CoupledSceneResult {
+  bool converged = false;
+  std::string message;
+  int failed_manikin = -1;              // index into the parts when a posture solve failed
+  int iterations = 0;                   // coupling iterations (rounds of posture solves)
+  int cable_iterations = 0;
+  int posture_iterations = 0;
+  double pose_change = 0.0;
+  double wrench_change = 0.0;
+  std::vector<double> pose_change_history;
+  cable::SolveReport cable;
+  std::vector<ManikinOutcome> manikins;  // parallel to the parts
+};
+
+// The fixed point for several manikins (`parts`) around one cable network.
+// `log`: when given, every state-changing call on `cable` is appended to it.
+CoupledSceneResult solve_scene(cable::CableSolver& cable, const std::vector<ManikinPart>& parts, const CouplingSettings& settings = {},
+                               CableLog* log = nullptr);
+
 class CoupledFrameSolver {
 public:
   // Both solvers must outlive this object.
