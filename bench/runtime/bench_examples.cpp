@@ -1,0 +1,89 @@
+// End to end: `marionette run examples/X.task` in-process with the coupled executor, with cable
+// force feedback as the script sets it and with feedback forced off (every `feedback on` of the
+// script replaced by `feedback off`). CPU time per run; report medians (--benchmark_repetitions).
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "runtime/run_command.hpp"
+
+namespace {
+
+std::string read(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+// A variant of the example, written next to it (imports are relative) and removed after the run:
+// every `feedback on` turned off (feedback = false) and `E: 8 MPa` replaced by `modulus`.
+std::string variant(const std::string& name, bool feedback, const std::string& modulus) {
+  const std::string src = std::string(MARIONETTE_EXAMPLES_DIR) + "/" + name + ".task";
+  std::string text = read(src);
+  if (!modulus.empty())
+    for (std::size_t p = text.find("E: 8 MPa"); p != std::string::npos; p = text.find("E: 8 MPa", p)) text.replace(p, 8, "E: " + modulus);
+  if (feedback) {
+    const std::string out = std::string(MARIONETTE_EXAMPLES_DIR) + "/.bench_" + name + "_stiff.task";
+    std::ofstream(out) << text;
+    return out;
+  }
+  for (std::size_t p = text.find("feedback on"); p != std::string::npos; p = text.find("feedback on", p)) text.replace(p, 11, "feedback off");
+  // A script without a `feedback` line runs with feedback on: switch it off at the first task.
+  const std::size_t task = text.find("\ntask ");
+  if (task != std::string::npos) {
+    const std::size_t brace = text.find('{', task);
+    text.insert(brace + 1, "\n  feedback off");
+  }
+  const std::string out = std::string(MARIONETTE_EXAMPLES_DIR) + "/.bench_" + name + (modulus.empty() ? "" : "_stiff") + "_nofeedback.task";
+  std::ofstream(out) << text;
+  return out;
+}
+
+void run_example(benchmark::State& state, const std::string& file) {
+  int code = 0;
+  for (auto _ : state) {
+    std::ostringstream out, err;
+    marionette::runtime::RunOptions o;
+    o.file = file;
+    o.quiet = true;
+    o.out = &out;
+    o.err = &err;
+    code = marionette::runtime::run_command(o);
+    if (code != 0) state.SkipWithError(("exit " + std::to_string(code) + ": " + err.str().substr(0, 300)).c_str());
+  }
+}
+
+void BM_Example(benchmark::State& state, const char* name, bool feedback) {
+  const bool original = feedback;
+  const std::string file = original ? std::string(MARIONETTE_EXAMPLES_DIR) + "/" + name + ".task" : variant(name, false, "");
+  run_example(state, file);
+  if (!original) std::remove(file.c_str());
+}
+
+// The hose case at the stiffest modulus of hose_sweep.task (10 MPa), with and without feedback.
+void BM_StiffHose(benchmark::State& state, bool feedback) {
+  const std::string file = variant("hose_assembly", feedback, "10 MPa");
+  run_example(state, file);
+  std::remove(file.c_str());
+}
+
+}  // namespace
+
+#define EXAMPLE(name)                                                                                            \
+  BENCHMARK_CAPTURE(BM_Example, name##_feedback, #name, true)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime(); \
+  BENCHMARK_CAPTURE(BM_Example, name##_no_feedback, #name, false)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()
+
+EXAMPLE(hose_assembly);
+BENCHMARK_CAPTURE(BM_StiffHose, hose_10MPa_feedback, true)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
+BENCHMARK_CAPTURE(BM_StiffHose, hose_10MPa_no_feedback, false)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
+EXAMPLE(wiring_harness);
+EXAMPLE(sliding_ring);
+EXAMPLE(branched_harness);
+EXAMPLE(family_loads);
+EXAMPLE(workcell_tour);
+
+BENCHMARK_MAIN();

@@ -1,0 +1,563 @@
+// The AssemblyExecutor on minimal scenes: each operation, coupled equilibrium per frame, feedback,
+// runtime diagnostics, several manikins, clip groups, snapshot/restore.
+//
+// Scene: male50 at the origin facing +x; a 0.6 m rod (EI 0.5 N m^2, 0.4 kg/m) from a clip `end`
+// in front of the right hand to a fixed `base` 0.5 m further forward, so it bows and loads the
+// hand. The clip's dir is +z (the rod leaves the hand upwards) and up -x, so the right palm faces
+// +y (the body's midline) with the thumb up: a handshake grip.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "lang/commands.hpp"
+#include "lang/diagnostics.hpp"
+#include "lang/frontend.hpp"
+#include "runtime/assembly_executor.hpp"
+#include "runtime/run_command.hpp"
+#include "runtime/sequencer.hpp"
+#include "solver/manikin/manikin.hpp"
+
+namespace marionette::runtime {
+namespace {
+
+const char* kHeader = R"(
+import "manikins"
+manikin op = male50 at (0, 0, 0) m facing +x
+floor z = 0 m
+material stiff {
+  EI 0.5 N*m^2
+  GJ 0.4 N*m^2
+  EA 1e5 N
+  linear_density 0.4 kg/m
+}
+cable rod {
+  length 0.6 m
+  material stiff
+  elements 24
+  clip end  at 0 m   fixed pose (0.38, -0.22, 1.00) m dir +z up -x
+  clip base at 0.6 m fixed pose (0.70, -0.22, 1.20) m dir -z up -x
+}
+)";
+
+struct Run {
+  std::unique_ptr<lang::SourceManager> sources = std::make_unique<lang::SourceManager>();
+  std::unique_ptr<lang::DiagnosticEngine> diagnostics;
+  lang::CheckedProgram program;
+  std::unique_ptr<AssemblyExecutor> executor = std::make_unique<AssemblyExecutor>();
+  std::unique_ptr<Sequencer> sequencer;
+  const RunState& state() const { return sequencer->state(); }
+  const Frame& last() const { return *state().frames.back(); }
+};
+
+std::unique_ptr<Run> start(const std::string& script) {
+  auto r = std::make_unique<Run>();
+  r->diagnostics = std::make_unique<lang::DiagnosticEngine>(*r->sources);
+  lang::FrontendOptions fe;
+  fe.stdlib_dir = lang::resolve_stdlib_dir(MARIONETTE_STDLIB_DIR);
+  r->program = lang::check_source(*r->sources, *r->diagnostics, "test.task", script, fe);
+  EXPECT_FALSE(r->diagnostics->has_errors()) << r->diagnostics->render_all_text();
+  r->sequencer = std::make_unique<Sequencer>(r->program, *r->sources, *r->executor);
+  return r;
+}
+
+std::unique_ptr<Run> run(const std::string& script) {
+  auto r = start(script);
+  r->sequencer->run();
+  return r;
+}
+
+std::string error_of(const Run& r) { return r.state().error ? r.state().error->message : std::string(); }
+
+const manikin::ManikinModel& male50() {
+  static const manikin::ManikinModel model = manikin::load_manikin(MARIONETTE_MANIKIN_SOURCE_DATA_DIR, "male50").value();
+  return model;
+}
+
+// World pose of a manikin frame in a recorded frame.
+Eigen::Isometry3d frame_pose(const Frame& f, const char* name, std::uint32_t manikin = 0) {
+  const manikin::ManikinModel& model = male50();
+  const ManikinFrame* mf = f.manikin(manikin);
+  EXPECT_NE(mf, nullptr);
+  Eigen::VectorXd q = Eigen::Map<const Eigen::VectorXd>(mf->joint_values.data(), static_cast<Eigen::Index>(mf->joint_values.size()));
+  manikin::ManikinData data(model);
+  manikin::forward_kinematics(model, data, q);
+  const int i = model.frame_index(name).value();
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = data.frame_rotation[static_cast<std::size_t>(i)];
+  T.translation() = data.frame_position[static_cast<std::size_t>(i)];
+  return T;
+}
+
+Eigen::Vector3d ev(const Vec3& v) { return {v.x, v.y, v.z}; }
+Eigen::Matrix3d em(const Rotation& r) {
+  Eigen::Matrix3d m;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) m(i, j) = r(i, j);
+  return m;
+}
+const ClipRef kEnd{0, 0};
+
+// Σ contact forces + the cable's wrench on the holder + weight = 0: the manikin's balance holds with
+// the wrench the cable exerts at the final clip pose (both equilibria at once).
+double force_balance_error(const Frame& f, double extra_force_along = 0.0, Eigen::Vector3d along = Eigen::Vector3d::Zero()) {
+  const ManikinFrame* mf = f.manikin(0);
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (const ContactForce& c : mf->contacts) sum += ev(c.wrench.force);
+  for (const ClipFrame& c : f.clips)
+    if (c.clip == kEnd && c.wrench) sum += ev(c.wrench->force);
+  sum += male50().total_mass() * Eigen::Vector3d(0, 0, -9.81);
+  sum += extra_force_along * along;
+  return sum.norm();
+}
+
+TEST(Executor, GraspLocksTheGripFrameToTheClipAndTheHandFeelsTheCable) {
+  auto r = run(std::string(kHeader) + R"(
+task t {
+  grasp rod.end with right_hand
+})");
+  ASSERT_EQ(error_of(*r), "");
+  ASSERT_EQ(r->state().frames.size(), 5u);  // the reach motion
+  const Frame& f = r->last();
+  const ClipFrame* c = f.clip(kEnd);
+  ASSERT_TRUE(c && c->pose && c->wrench);
+  // The grip frame is at the clip with z along the clip's dir (its roll the approach chose).
+  const Eigen::Isometry3d grip = frame_pose(f, "right_hand_grip");
+  EXPECT_LT((grip.translation() - ev(c->pose->position)).norm(), 1e-5);
+  EXPECT_LT((grip.linear().col(2) - Eigen::Vector3d::UnitZ()).norm(), 1e-4);
+  // The bowed rod pushes on the hand: more than its weight share, and balance holds with it.
+  EXPECT_GT(norm(c->wrench->force), 0.5);
+  EXPECT_LT(force_balance_error(f), 1e-3);
+  // The reach frames move the hand monotonically closer to the clip.
+  double previous = 1e9;
+  for (const FramePtr& fr : r->state().frames) {
+    const double d = (frame_pose(*fr, "right_hand_grip").translation() - Eigen::Vector3d(0.38, -0.22, 1.00)).norm();
+    EXPECT_LT(d, previous + 1e-6);
+    previous = d;
+  }
+}
+
+TEST(Executor, MoveToReachesTheTargetWithinTheFinalTolerance) {
+  auto r = run(std::string(kHeader) + R"(
+task t {
+  grasp rod.end with right_hand
+  move rod.end to (0.42, -0.22, 1.05) m tolerance 10 mm -> 2 mm
+})");
+  ASSERT_EQ(error_of(*r), "");
+  const Frame& f = r->last();
+  ASSERT_TRUE(f.guide && f.guide->deviation);
+  EXPECT_DOUBLE_EQ(f.guide->tolerance, 0.002);
+  // The grip keeps the roll it took at the grasp: its orientation relative to the clip is the same.
+  const Frame& grasped = *r->state().frames[4];
+  const Eigen::Matrix3d rel_grasp = em(grasped.clip(kEnd)->pose->rotation).transpose() * frame_pose(grasped, "right_hand_grip").linear();
+  const Eigen::Matrix3d rel_end = em(f.clip(kEnd)->pose->rotation).transpose() * frame_pose(f, "right_hand_grip").linear();
+  EXPECT_LT((rel_grasp - rel_end).norm(), 1e-5);
+  EXPECT_LE(*f.guide->deviation, 0.002 + 1e-6);
+  EXPECT_LT(force_balance_error(f), 1e-3);
+}
+
+TEST(Executor, MoveAlongFollowsThePathWithATighteningTolerance) {
+  auto r = run(std::string(kHeader) + R"(
+path up = line((0.38, -0.22, 1.00) m, (0.38, -0.22, 1.10) m)
+task t {
+  grasp rod.end with right_hand
+  move rod.end along up tolerance 20 mm -> 1 mm steps 5
+})");
+  ASSERT_EQ(error_of(*r), "");
+  double previous_tolerance = 1.0;
+  int guided = 0;
+  for (const FramePtr& fr : r->state().frames) {
+    if (!fr->guide) continue;
+    ++guided;
+    EXPECT_LE(fr->guide->tolerance, previous_tolerance + 1e-15);
+    EXPECT_LE(*fr->guide->deviation, fr->guide->tolerance + 1e-6);
+    previous_tolerance = fr->guide->tolerance;
+    // the target lies on the path
+    EXPECT_NEAR(fr->guide->target.x, 0.38, 1e-12);
+    EXPECT_NEAR(fr->guide->target.y, -0.22, 1e-12);
+  }
+  EXPECT_GE(guided, 5);
+  EXPECT_NEAR(r->last().guide->target.z, 1.10, 1e-12);
+  EXPECT_LE(*r->last().guide->deviation, 0.001 + 1e-6);
+}
+
+TEST(Executor, MoveStepShrinksWhereTheCableForceChangesFast) {
+  // Pulling the rod end away from the base stretches the rod towards straight: the force grows
+  // steeply near the end of the motion, so the step there must be smaller than at the start.
+  auto r = run(std::string(kHeader) + R"(
+path away = line((0.38, -0.22, 1.00) m, (0.38, -0.22, 0.70) m)
+task t {
+  grasp rod.end with right_hand
+  move rod.end along away steps 10
+})");
+  ASSERT_EQ(error_of(*r), "");
+  std::vector<double> u;
+  for (const FramePtr& fr : r->state().frames)
+    if (fr->guide) u.push_back(fr->parameter);
+  ASSERT_GE(u.size(), 10u);
+  const double first = u[1] - u[0];
+  double smallest = first;
+  for (std::size_t i = 1; i < u.size(); ++i) smallest = std::min(smallest, u[i] - u[i - 1]);
+  EXPECT_NEAR(first, 0.1, 1e-12);
+  EXPECT_LT(smallest, 0.75 * first);
+  EXPECT_DOUBLE_EQ(u.back(), 1.0);
+}
+
+TEST(Executor, SnapPushesOverTheLastPartAndThenTheFixtureHoldsTheClip) {
+  auto r = run(std::string(kHeader) + R"(
+fixture socket at (0.42, -0.22, 1.04) m dir +z up -x
+task t {
+  grasp rod.end with right_hand
+  snap rod.end into socket force 30 N over 20 mm
+  release right_hand
+})");
+  ASSERT_EQ(error_of(*r), "");
+  const auto& frames = r->state().frames;
+  // The snap frames: in the last 20 mm the feet carry the 30 N push along the approach too.
+  const Eigen::Vector3d dir = Eigen::Vector3d(0.04, 0, 0.04).normalized();
+  int pushed = 0;
+  for (const FramePtr& fr : frames) {
+    if (!fr->guide || fr->operation != 1) continue;
+    const double remaining = (Eigen::Vector3d(0.42, -0.22, 1.04) - ev(fr->guide->target)).norm();
+    if (remaining < 0.02 - 1e-9) {
+      // the hand pushes +dir on the clip; the clip (resistance) pushes -30 N dir on the hand
+      EXPECT_LT(force_balance_error(*fr, -30.0, dir), 1e-3);
+      ++pushed;
+    } else {
+      EXPECT_LT(force_balance_error(*fr), 1e-3);
+    }
+  }
+  EXPECT_GE(pushed, 1);
+  // After the release the clip stays at the fixture.
+  const ClipFrame* c = frames.back()->clip(kEnd);
+  EXPECT_LT((ev(c->pose->position) - Eigen::Vector3d(0.42, -0.22, 1.04)).norm(), 1e-6);
+}
+
+TEST(Executor, ReleaseLetsTheManikinReturnTowardComfort) {
+  auto r = run(std::string(kHeader) + R"(
+task t {
+  grasp rod.end with right_hand
+  move rod.end to (0.45, -0.22, 0.85) m
+  release right_hand
+})");
+  ASSERT_EQ(error_of(*r), "");
+  const auto& frames = r->state().frames;
+  const Frame& before = *frames[frames.size() - 2];
+  const Frame& after = *frames.back();
+  EXPECT_LT(*after.manikin(0)->comfort, *before.manikin(0)->comfort);
+  // the clip stays where the hand left it (a fixed clip keeps its last pose)
+  EXPECT_LT((ev(after.clip(kEnd)->pose->position) - ev(before.clip(kEnd)->pose->position)).norm(), 1e-9);
+  // the hand left it
+  EXPECT_GT((frame_pose(after, "right_hand_grip").translation() - ev(after.clip(kEnd)->pose->position)).norm(), 1e-3);
+}
+
+TEST(Executor, SupportPushesOnTheSurfaceWithThePalmFreeToRotate) {
+  auto r = run(std::string(kHeader) + R"(
+box table center (0.55, 0.25, 0.40) m size (0.50, 0.40, 0.80) m
+surface top on table face +z
+task t {
+  support left_hand on top at (0.45, 0.20, 0.80) m
+})");
+  ASSERT_EQ(error_of(*r), "");
+  const Frame& f = r->last();
+  const ManikinFrame* mf = f.manikin(0);
+  const ContactForce* hand = nullptr;
+  for (const ContactForce& c : mf->contacts)
+    if (c.limb == "left_hand") hand = &c;
+  ASSERT_NE(hand, nullptr);
+  EXPECT_GE(hand->wrench.force.z, -1e-9);  // pushing only
+  const Eigen::Isometry3d palm = frame_pose(f, "left_palm");
+  EXPECT_LT((palm.translation() - Eigen::Vector3d(0.45, 0.20, 0.80)).norm(), 1e-4);
+  EXPECT_LT(force_balance_error(f), 1e-3);
+}
+
+TEST(Executor, LookAtTurnsTheGazeTowardsThePoint) {
+  auto r = run(std::string(kHeader) + R"(
+task t {
+  look at (0.5, 0.8, 0.9) m
+})");
+  ASSERT_EQ(error_of(*r), "");
+  const Eigen::Isometry3d eyes = frame_pose(r->last(), "eyes");
+  const Eigen::Vector3d to = (Eigen::Vector3d(0.5, 0.8, 0.9) - eyes.translation()).normalized();
+  // In the neutral posture the point is 60 degrees to the left; now it is inside the gaze cone.
+  EXPECT_GT(to.dot(eyes.linear().col(0)), std::cos(25.0 * M_PI / 180.0) - 1e-6);
+}
+
+TEST(Executor, WaitAdvancesTheClockAndKeepsThePosture) {
+  auto r = run(std::string(kHeader) + R"(
+task t {
+  grasp rod.end with right_hand
+  wait 2 s
+})");
+  ASSERT_EQ(error_of(*r), "");
+  const auto& frames = r->state().frames;
+  const Frame& a = *frames[frames.size() - 2];
+  const Frame& b = *frames.back();
+  EXPECT_NEAR(b.time - a.time, 2.0, 1e-12);
+  EXPECT_LT((ev(b.clip(kEnd)->wrench->force) - ev(a.clip(kEnd)->wrench->force)).norm(), 1e-3);
+}
+
+TEST(Executor, FeedbackMovesTheClipInTheDirectionOfTheCableForce) {
+  // With a tolerance the clip may deviate: with feedback it gives way to the cable's push.
+  const std::string body = R"(
+task t {
+  grasp rod.end with right_hand
+  move rod.end to (0.40, -0.22, 1.02) m tolerance 30 mm -> 30 mm steps 1
+})";
+  auto on = run(std::string(kHeader) + body);
+  auto off = run(std::string(kHeader) + body.substr(0, body.find("task t {") + 9) + "  feedback off\n" + body.substr(body.find("task t {") + 9));
+  ASSERT_EQ(error_of(*on), "");
+  ASSERT_EQ(error_of(*off), "");
+  const Eigen::Vector3d p_on = ev(on->last().clip(kEnd)->pose->position);
+  const Eigen::Vector3d p_off = ev(off->last().clip(kEnd)->pose->position);
+  const Eigen::Vector3d force = ev(on->last().clip(kEnd)->wrench->force);  // cable on the hand
+  ASSERT_GT(force.norm(), 0.5);
+  EXPECT_GT((p_on - p_off).norm(), 1e-4);
+  EXPECT_GT((p_on - p_off).dot(force), 0.0);
+  // Without feedback the cable is still solved and reported, but nothing acts on the hand.
+  ASSERT_TRUE(off->last().clip(kEnd)->wrench);
+  EXPECT_GT(norm(off->last().clip(kEnd)->wrench->force), 0.5);
+  EXPECT_GT(force_balance_error(off->last()), 0.5);  // the feet do not carry the cable force
+}
+
+TEST(Executor, UnreachableClipIsARuntimeErrorAtTheGraspAndTheFramesAreKept) {
+  const std::string path = std::string(::testing::TempDir()) + "unreachable.task";
+  {
+    std::ofstream f(path);
+    f << kHeader << R"(
+cable far {
+  length 0.5 m
+  material stiff
+  clip a at 0 m   fixed pose (2.0, 0, 1.0) m dir +z up -x
+  clip b at 0.5 m fixed pose (2.0, 0, 1.4) m dir +z up -x
+}
+task t {
+  grasp rod.end with right_hand
+  grasp far.a with left_hand
+})";
+  }
+  std::ostringstream out, err;
+  RunOptions o;
+  o.file = path;
+  o.json_path = std::string(::testing::TempDir()) + "unreachable.json";
+  o.out = &out;
+  o.err = &err;
+  EXPECT_EQ(run_command(o), 70);
+  EXPECT_NE(err.str().find("unreachable.task:27:3: runtime error:"), std::string::npos) << err.str();
+  EXPECT_NE(err.str().find("beyond reach"), std::string::npos) << err.str();
+  std::ifstream j(*o.json_path);
+  std::stringstream js;
+  js << j.rdbuf();
+  // the 5 frames of the first grasp (and the reach frames of the second before it failed)
+  EXPECT_NE(js.str().find("\"frames\""), std::string::npos);
+  auto r = run(std::string(kHeader) + R"(
+cable far {
+  length 0.5 m
+  material stiff
+  clip a at 0 m   fixed pose (2.0, 0, 1.0) m dir +z up -x
+  clip b at 0.5 m fixed pose (2.0, 0, 1.4) m dir +z up -x
+}
+task t {
+  grasp rod.end with right_hand
+  grasp far.a with left_hand
+})");
+  EXPECT_GE(r->state().frames.size(), 5u);
+}
+
+TEST(Executor, CableThatCannotBeSolvedIsARuntimeErrorWithTheReason) {
+  // Pulling the end 0.3 m away from the base stretches the 0.6 m rod (EA = 1e5 N) far beyond 10 %.
+  auto r = run(std::string(kHeader) + R"(
+task t {
+  feedback off
+  grasp rod.end with right_hand
+  move rod.end to (0.12, -0.22, 0.80) m
+})");
+  const std::string e = error_of(*r);
+  EXPECT_NE(e.find("cable"), std::string::npos) << e;
+  EXPECT_NE(e.find("% of the motion"), std::string::npos) << e;
+  ASSERT_GE(r->state().frames.size(), 5u);
+  // every frame kept is a converged one: the cable's clip is where the hand is
+  for (const FramePtr& fr : r->state().frames) {
+    if (fr->operation != 1) continue;
+    EXPECT_LT((frame_pose(*fr, "right_hand_grip").translation() - ev(fr->clip(kEnd)->pose->position)).norm(), 1e-5);
+  }
+}
+
+TEST(Executor, RestoreGivesBitIdenticalFrames) {
+  const std::string script = std::string(kHeader) + R"(
+task t {
+  grasp rod.end with right_hand
+  move rod.end to (0.42, -0.20, 1.06) m tolerance 10 mm -> 2 mm steps 4
+  release right_hand
+})";
+  auto r = start(script);
+  for (int i = 0; i < 7; ++i) r->sequencer->step_frame();
+  const Snapshot snap = r->sequencer->snapshot();
+  const std::size_t at = r->state().frames.size();
+  r->sequencer->run();
+  ASSERT_EQ(error_of(*r), "");
+  std::vector<FramePtr> first(r->state().frames.begin() + static_cast<std::ptrdiff_t>(at), r->state().frames.end());
+  r->sequencer->restore(snap);
+  r->sequencer->run();
+  ASSERT_EQ(error_of(*r), "");
+  std::vector<FramePtr> second(r->state().frames.begin() + static_cast<std::ptrdiff_t>(at), r->state().frames.end());
+  ASSERT_EQ(first.size(), second.size());
+  ASSERT_GT(first.size(), 2u);
+  for (std::size_t i = 0; i < first.size(); ++i) {
+    EXPECT_EQ(first[i]->manikins[0].joint_values, second[i]->manikins[0].joint_values) << "frame " << i;
+    for (std::size_t k = 0; k < first[i]->clips.size(); ++k) {
+      const auto& a = first[i]->clips[k];
+      const auto& b = second[i]->clips[k];
+      ASSERT_TRUE(a.wrench && b.wrench);
+      EXPECT_EQ(a.wrench->force.x, b.wrench->force.x);
+      EXPECT_EQ(a.wrench->force.y, b.wrench->force.y);
+      EXPECT_EQ(a.wrench->force.z, b.wrench->force.z);
+    }
+    for (std::size_t n = 0; n < first[i]->cables[0].nodes.size(); ++n) {
+      EXPECT_EQ(first[i]->cables[0].nodes[n].x, second[i]->cables[0].nodes[n].x);
+      EXPECT_EQ(first[i]->cables[0].nodes[n].z, second[i]->cables[0].nodes[n].z);
+    }
+  }
+}
+
+TEST(Executor, TwoManikinsEachSolveTheirOwnPostureOnSharedCables) {
+  auto r = run(R"(
+import "manikins"
+manikin a = male50 at (0, 0, 0) m facing +x
+manikin b = male50 at (1.2, -0.44, 0) m facing -x
+floor z = 0 m
+material stiff {
+  EI 0.5 N*m^2
+  GJ 0.4 N*m^2
+  EA 1e5 N
+  linear_density 0.4 kg/m
+}
+cable rod {
+  length 0.6 m
+  material stiff
+  elements 24
+  clip end  at 0 m   fixed pose (0.38, -0.22, 1.00) m dir +z up -x
+  clip base at 0.6 m fixed pose (0.82, -0.22, 1.00) m dir -z up +x
+}
+task t {
+  grasp rod.end with a.right_hand
+  grasp rod.base with b.right_hand
+  move rod.base to (0.80, -0.22, 1.05) m
+})");
+  ASSERT_EQ(error_of(*r), "");
+  const Frame& f = r->last();
+  ASSERT_EQ(f.manikins.size(), 2u);
+  // Each manikin's balance holds with the cable wrench at its own clip.
+  for (std::uint32_t m = 0; m < 2; ++m) {
+    const ClipRef clip{0, m};
+    Eigen::Vector3d sum = male50().total_mass() * Eigen::Vector3d(0, 0, -9.81);
+    for (const ContactForce& c : f.manikin(m)->contacts) sum += ev(c.wrench.force);
+    sum += ev(f.clip(clip)->wrench->force);
+    EXPECT_LT(sum.norm(), 1e-3) << "manikin " << m;
+    const Eigen::Isometry3d grip = frame_pose(f, "right_hand_grip", m);
+    EXPECT_LT((grip.translation() - ev(f.clip(clip)->pose->position)).norm(), 1e-5) << "manikin " << m;
+  }
+  EXPECT_LT((ev(f.clip({0, 1})->pose->position) - Eigen::Vector3d(0.80, -0.22, 1.05)).norm(), 1e-6);
+  // Manikin a did not take part in b's move only as a bystander: it still holds its clip, which
+  // the move loads differently, so its posture changed.
+  const Frame& before_move = *r->state().frames[9];
+  EXPECT_NE(before_move.manikin(0)->joint_values, f.manikin(0)->joint_values);
+}
+
+TEST(Executor, PrescribedClipGroupMovesWithTheHandAndAFreeGroupHangsInBalance) {
+  auto r = run(R"(
+import "manikins"
+manikin op = male50 at (0, 0, 0) m facing +x
+floor z = 0 m
+material soft {
+  EI 0.05 N*m^2
+  GJ 0.04 N*m^2
+  EA 1e5 N
+  linear_density 0.3 kg/m
+}
+cable trunk {
+  length 0.4 m
+  material soft
+  elements 16
+  clip root at 0 m    fixed pose (0.60, -0.60, 1.10) m dir +y up +z
+  clip split at 0.4 m fixed
+}
+cable branch {
+  length 0.4 m
+  material soft
+  elements 16
+  clip root at 0 m    fixed
+  clip tip at 0.4 m   fixed
+}
+cable lead {
+  length 0.3 m
+  material soft
+  elements 12
+  clip start at 0 m   fixed
+  clip far at 0.3 m   fixed pose (0.60, 0.30, 1.10) m dir +y up +z
+}
+clip_group junction {
+  clips trunk.split, branch.root
+  mass 50 g
+  free
+}
+clip_group connector {
+  clips branch.tip, lead.start
+  pose (0.40, -0.15, 1.00) m
+  dir +z
+  up -x
+}
+task t {
+  grasp branch.tip with right_hand
+  move branch.tip to (0.42, -0.15, 1.05) m
+})");
+  ASSERT_EQ(error_of(*r), "");
+  const Frame& f = r->last();
+  const ClipRef tip{1, 1}, start{2, 0}, split{0, 1}, root{1, 0};
+  // The connector's two clips move together with the hand.
+  EXPECT_LT((ev(f.clip(tip)->pose->position) - Eigen::Vector3d(0.42, -0.15, 1.05)).norm(), 1e-6);
+  EXPECT_LT((ev(f.clip(tip)->pose->position) - ev(f.clip(start)->pose->position)).norm(), 1e-9);
+  // The free junction is in balance: the wrenches its clips exert on the cables plus its weight
+  // vanish (the clip frame wrench is the cable's on the holder, i.e. on the junction).
+  const Eigen::Vector3d on_junction = ev(f.clip(split)->wrench->force) + ev(f.clip(root)->wrench->force) + Eigen::Vector3d(0, 0, -0.05 * 9.81);
+  EXPECT_LT(on_junction.norm(), 1e-6);
+  // The hand carries the connector: balance holds with both connector clips' wrenches.
+  Eigen::Vector3d sum = male50().total_mass() * Eigen::Vector3d(0, 0, -9.81);
+  for (const ContactForce& c : f.manikin(0)->contacts) sum += ev(c.wrench.force);
+  sum += ev(f.clip(tip)->wrench->force) + ev(f.clip(start)->wrench->force);
+  EXPECT_LT(sum.norm(), 1e-3);
+  // A clip of the free group cannot be held.
+  auto bad = run(R"(
+import "manikins"
+manikin op = male50 at (0, 0, 0) m facing +x
+material soft {
+  EI 0.05 N*m^2
+  GJ 0.04 N*m^2
+  EA 1e5 N
+  linear_density 0.3 kg/m
+}
+cable a {
+  length 0.4 m
+  material soft
+  clip r at 0 m   fixed pose (0.40, -0.30, 1.10) m dir +y up +z
+  clip s at 0.4 m fixed
+}
+cable b {
+  length 0.4 m
+  material soft
+  clip r at 0 m   fixed
+  clip t at 0.4 m fixed pose (0.40, 0.30, 1.10) m dir +y up +z
+}
+clip_group j {
+  clips a.s, b.r
+  free
+}
+task t {
+  grasp a.s with right_hand
+})");
+  EXPECT_NE(error_of(*bad).find("free clip group j"), std::string::npos) << error_of(*bad);
+}
+
+}  // namespace
+}  // namespace marionette::runtime
