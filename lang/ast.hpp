@@ -329,6 +329,8 @@ struct Proc final : Stmt {
 struct Let final : Stmt {
   static constexpr StmtKind static_kind = StmtKind::let;
   Identifier name;
+  // Null only in the tree of a script with syntax errors: the parser keeps a `let` whose '=' or
+  // expression failed so that its name stays bound (the checker gives it the error type).
   ExprPtr value;
   explicit Let(SourceRange r) : Stmt(static_kind, r) {}
 };

@@ -198,7 +198,11 @@ public:
                  },
                  [&](const Let& l) {
                    out += "(let " + l.name.name + " ";
-                   expr(*l.value);
+                   if (l.value) {
+                     expr(*l.value);
+                   } else {
+                     out += "<error>";  // its expression failed to parse
+                   }
                    out += ')';
                  },
                  [&](const Assign& a) {

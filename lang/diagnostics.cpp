@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <sstream>
+#include <string_view>
 
 namespace marionette::lang {
 
@@ -143,6 +144,27 @@ std::string DiagnosticEngine::render_all_json() const {
   return out.str();
 }
 
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  // Optimal string alignment: insertions, deletions, substitutions and transpositions of two
+  // adjacent letters cost 1 each (no substring is edited twice). Three rolling rows of the table.
+  const std::size_t n = a.size(), m = b.size();
+  std::vector<std::size_t> before(m + 1), previous(m + 1), current(m + 1);
+  for (std::size_t j = 0; j <= m; ++j) previous[j] = j;
+  for (std::size_t i = 1; i <= n; ++i) {
+    current[0] = i;
+    for (std::size_t j = 1; j <= m; ++j) {
+      const std::size_t substitution = previous[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1);
+      current[j] = std::min({previous[j] + 1, current[j - 1] + 1, substitution});
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) {
+        current[j] = std::min(current[j], before[j - 2] + 1);
+      }
+    }
+    std::swap(before, previous);
+    std::swap(previous, current);
+  }
+  return previous[m];
+}
+
 std::string closest_match(const std::string& name, const std::vector<std::string>& candidates) {
   std::string best;
   std::size_t best_distance = std::max<std::size_t>(1, name.size() / 3) + 1;
@@ -150,18 +172,9 @@ std::string closest_match(const std::string& name, const std::vector<std::string
     if (candidate == name) continue;
     const std::size_t n = name.size(), m = candidate.size();
     if ((n > m ? n - m : m - n) >= best_distance) continue;
-    std::vector<std::size_t> previous(m + 1), current(m + 1);
-    for (std::size_t j = 0; j <= m; ++j) previous[j] = j;
-    for (std::size_t i = 1; i <= n; ++i) {
-      current[0] = i;
-      for (std::size_t j = 1; j <= m; ++j) {
-        const std::size_t substitution = previous[j - 1] + (name[i - 1] == candidate[j - 1] ? 0 : 1);
-        current[j] = std::min({previous[j] + 1, current[j - 1] + 1, substitution});
-      }
-      std::swap(previous, current);
-    }
-    if (previous[m] < best_distance) {
-      best_distance = previous[m];
+    const std::size_t distance = edit_distance(name, candidate);
+    if (distance < best_distance) {
+      best_distance = distance;
       best = candidate;
     }
   }

@@ -1,7 +1,9 @@
 // Diagnostics: `file:line:col: error: message`, the source line with a caret/tilde underline, then notes.
 #pragma once
 
+#include <cstddef>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "lang/source.hpp"
@@ -55,8 +57,13 @@ private:
 
 const char* severity_name(Severity severity);
 
-// Levenshtein-based suggestion: the closest candidate within a distance that makes sense for the
-// length of `name`, or an empty string.
+// Optimal string alignment distance between two names: the least number of single-letter
+// insertions, deletions, substitutions and swaps of two adjacent letters ("nrom" -> "norm" is 1).
+std::size_t edit_distance(std::string_view a, std::string_view b);
+
+// The did-you-mean suggestion: the candidate (other than `name` itself) at the smallest
+// edit_distance, if that distance is at most max(1, n/3) for a name of n letters; the first such
+// candidate on a tie; else an empty string.
 std::string closest_match(const std::string& name, const std::vector<std::string>& candidates);
 
 }  // namespace marionette::lang

@@ -309,19 +309,25 @@ private:
     fail("syntax", found_range(t), "expected " + what + ", found " + describe(t));
   }
 
-  // A misspelt unit right after a number or vector: `12 mmm`.
+  // A misspelt unit right after a number or vector: `12 mmm`. A name directly after a number (on
+  // its line) that is neither a unit nor close to a contextual word can only be meant as a unit:
+  // `3 inch` is an unknown unit, not a statement that goes on.
   void check_misspelt_unit() {
     const Token& t = peek();
-    if (t.kind == TK::identifier && (tokens_[prev_index_].kind == TK::number || tokens_[prev_index_].kind == TK::rparen) &&
-        prev_index_ + 1 == pos_) {
-      if (is_unit_name(t.text)) {
-        fail("syntax", range_of(t),
-             "unexpected unit '" + t.text + "': a unit must follow a number or a vector literal directly");
-      }
-      const std::string unit = closest_match(t.text, unit_names());
-      if (!unit.empty()) {
-        fail("unknown-unit", range_of(t), "unknown unit '" + t.text + "'; did you mean '" + unit + "'?");
-      }
+    const TK before = tokens_[prev_index_].kind;
+    if (t.kind != TK::identifier || (before != TK::number && before != TK::rparen) || prev_index_ + 1 != pos_) return;
+    if (is_unit_name(t.text)) {
+      fail("syntax", range_of(t), "unexpected unit '" + t.text + "': a unit must follow a number or a vector literal directly");
+    }
+    const std::string unit = closest_match(t.text, unit_names());
+    if (!unit.empty()) {
+      fail("unknown-unit", range_of(t), "unknown unit '" + t.text + "'; did you mean '" + unit + "'?");
+    }
+    static const std::vector<std::string> contextual{"with", "offset", "free", "about", "over", "step",
+                                                     "steps", "on", "off", "fixed", "sliding"};
+    if (before == TK::number && std::find(contextual.begin(), contextual.end(), t.text) == contextual.end() &&
+        closest_match(t.text, contextual).empty()) {
+      fail("unknown-unit", range_of(t), "unknown unit '" + t.text + "'");
     }
   }
 
@@ -482,6 +488,7 @@ private:
         if (s) out.push_back(std::move(s));
         end_of_statement();
       } catch (const ParseError&) {
+        if (salvaged_) out.push_back(std::move(salvaged_));
         implicit_end_ = false;
         synchronize();
         if (pos_ == start && tokens_[pos_].kind != TK::end_of_file && tokens_[pos_].kind != TK::rbrace) ++pos_;
@@ -517,9 +524,14 @@ private:
   // A `{ statements }` block; `ctx` is the context of the statements inside.
   ast::Block block(Ctx ctx, const std::string& after) {
     ast::Block b;
-    if (!at(TK::lbrace)) fail_found("'{' " + after);
+    const bool braceless = !at(TK::lbrace) && body_without_brace();
+    if (!at(TK::lbrace) && !braceless) fail_found("'{' " + after);
+    if (braceless) {
+      // `task t` NEWLINE body `}`: one error, then the lines up to the unmatched '}' are the body.
+      report("syntax", found_range(peek()), "expected '{' " + after + ", found " + describe(peek()));
+    }
     DepthGuard depth(*this, peek().begin);  // before the '{', so that recovery skips the whole block
-    const Token& opener = advance();
+    const Token& opener = braceless ? tokens_[pos_] : advance();
     const std::uint32_t begin = opener.begin;
     ModeGuard mode(*this, '{');
     ++block_depth_;
@@ -531,6 +543,32 @@ private:
     if (at(TK::rbrace)) advance();
     b.range = span(begin);
     return b;
+  }
+
+  // At a line end where a top-level block's '{' is missing: whether the lines that follow look
+  // like its body, i.e. an unmatched '}' comes before the end of the file and before any `task`,
+  // `proc`, `import` or top-level declaration outside braces. Nested blocks are not guessed at:
+  // there the '}' found might close the enclosing block.
+  bool body_without_brace() const {
+    if (tokens_[pos_].kind != TK::newline || block_depth_ != 0) return false;
+    int braces = 0;
+    bool line_start = true;
+    for (std::size_t i = pos_; tokens_[i].kind != TK::end_of_file; ++i) {
+      const TK k = tokens_[i].kind;
+      if (k == TK::newline) {
+        line_start = true;
+        continue;
+      }
+      if (braces == 0 && line_start &&
+          (k == TK::kw_task || k == TK::kw_proc || k == TK::kw_import ||
+           (is_decl_keyword(k) && tokens_[i + 1].kind != TK::lparen))) {
+        return false;
+      }
+      line_start = false;
+      if (k == TK::lbrace) ++braces;
+      if (k == TK::rbrace && braces-- == 0) return true;
+    }
+    return false;
   }
 
   void misplaced(SourceRange at, std::string message) { report("misplaced-statement", at, std::move(message)); }
@@ -678,8 +716,16 @@ private:
     const Token& kw = advance();
     auto s = std::make_unique<ast::Let>(range_of(kw));
     s->name = name("a name after 'let'");
-    expect(TK::assign, "'=' after 'let " + s->name.name + "'");
-    s->value = expression().e;
+    try {
+      expect(TK::assign, "'=' after 'let " + s->name.name + "'");
+      s->value = expression().e;
+    } catch (const ParseError&) {
+      // The name stays bound (with no value) so that its uses raise no second error.
+      s->value = nullptr;
+      s->range = span(kw.begin);
+      salvaged_ = std::move(s);
+      throw;
+    }
     s->range = span(kw.begin);
     return s;
   }
@@ -774,7 +820,7 @@ private:
     switch (t.kind) {
       case TK::identifier: case TK::number: case TK::string: case TK::kw_true: case TK::kw_false:
       case TK::kw_not: case TK::lparen: case TK::lbracket: case TK::minus: case TK::plus:
-      case TK::kw_frame: case TK::kw_force:
+      case TK::kw_frame: case TK::kw_force: case TK::kw_floor:
         return true;
       default:
         return false;
@@ -1249,13 +1295,10 @@ private:
         e.e = std::move(c);
       } else if (t.kind == TK::dot) {
         advance();
+        // A member name may be a reserved word (`f.at`, the position of a frame): after '.' a word
+        // can only be a member.
         const Token& m = peek();
-        if (m.kind != TK::identifier) {
-          if (is_keyword(m.kind)) {
-            fail("syntax", range_of(m), "expected a member name after '.', found '" + m.text + "', which is a reserved word");
-          }
-          fail_found("a member name after '.'");
-        }
+        if (!is_word(m)) fail_found("a member name after '.'");
         auto mem = std::make_unique<ast::Member>(e.e->range);
         mem->object = std::move(e.e);
         mem->member = identifier_of(advance());
@@ -1363,6 +1406,14 @@ private:
         return {std::move(lit), 1};
       }
       case TK::identifier: {
+        const Token& id = advance();
+        auto n = std::make_unique<ast::Name>(range_of(id));
+        n->id = identifier_of(id);
+        return {std::move(n), 1};
+      }
+      case TK::kw_floor: {
+        // The declared floor is a surface named `floor` (`support right_foot on floor`); a
+        // statement that begins with `floor` is the declaration.
         const Token& id = advance();
         auto n = std::make_unique<ast::Name>(range_of(id));
         n->id = identifier_of(id);
@@ -1536,6 +1587,7 @@ private:
   int block_depth_ = 0;
   int open_at_error_ = 0;
   bool implicit_end_ = false;  // a block was closed implicitly: the statement ends there
+  ast::StmtPtr salvaged_;      // a `let` that failed after its name, kept (value null) by statement_list
   bool eof_reported_ = false;  // a block left open at the end of the file was reported
 };
 

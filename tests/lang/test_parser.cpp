@@ -608,8 +608,9 @@ TEST(ParserErrors, UnclosedDelimiterPointsAtTheOpener) {
   ASSERT_EQ(d.notes.size(), 1u);
   EXPECT_EQ(d.notes[0].message, "'(' opened here");
   EXPECT_EQ(p->file().line_column(d.notes[0].range.begin).column, 10u);
-  // The next line is parsed normally.
-  EXPECT_EQ(to_sexpr(*p->script), "(let a (num 1))\n(let b (num 2))\n(let y (num 3))\n");
+  // The failed `let` keeps its name (no value, so no second error where `x` is used); the next
+  // line is parsed normally.
+  EXPECT_EQ(to_sexpr(*p->script), "(let a (num 1))\n(let b (num 2))\n(let x <error>)\n(let y (num 3))\n");
   EXPECT_EQ(p->diagnostics->render_all_text(),
             "t.task:3:15: error: expected ')' to close '(' opened at line 3\n"
             " 3 | let x = f(1, 2\n"
@@ -617,6 +618,15 @@ TEST(ParserErrors, UnclosedDelimiterPointsAtTheOpener) {
             "t.task:3:10: note: '(' opened here\n"
             " 3 | let x = f(1, 2\n"
             "   |          ^\n");
+}
+
+TEST(Parser, ReservedWordsAsMemberNames) {
+  EXPECT_EQ(sx("let p = f.at\nlet s = hose.handle.at"), "(let p (. f at))\n(let s (. (. hose handle) at))");
+}
+
+TEST(Parser, FloorInAnExpressionIsTheFloorSurface) {
+  EXPECT_EQ(sx("task t {\n  support right_foot on floor\n}"), "(task t (block (support right_foot floor)))");
+  EXPECT_EQ(sx("floor z = 0 m\nlet f = floor"), "(decl floor z (= (num 0 m)))\n(let f floor)");
 }
 
 TEST(ParserErrors, UnclosedBracketsOfEveryKind) {
@@ -669,6 +679,29 @@ TEST(ParserErrors, UnknownUnits) {
   EXPECT_THAT(errs("print x in kgg"), ElementsAre("1:12 unknown-unit: unknown unit 'kgg'; did you mean 'kg'?"));
   EXPECT_THAT(errs("print x in 3"), ElementsAre("1:12 syntax: expected a unit after 'in', found '3'"));
   EXPECT_THAT(errs("let x = 2 m^100"), ElementsAre("1:13 syntax: unit exponent '100' is too large (at most 99)"));
+  // A name right after a number can only be meant as its unit, even without a close match.
+  EXPECT_THAT(errs("let a = 3 inch"), ElementsAre("1:11 unknown-unit: unknown unit 'inch'"));
+  EXPECT_THAT(errs("task t {\n  wait 2 sec\n}"), ElementsAre("2:10 unknown-unit: unknown unit 'sec'"));
+  EXPECT_THAT(errs("print max(3 inch, 2)"), ElementsAre("1:13 unknown-unit: unknown unit 'inch'"));
+  // ... but not a word that is (close to) a contextual word of the statement.
+  EXPECT_THAT(errs("for i in 1 .. 3 stepp 1 {}"),
+              ElementsAre("1:17 syntax: expected '{' to begin the loop body, found 'stepp'"));
+}
+
+TEST(ParserErrors, MissingOpenBraceBeforeALineBreak) {
+  // The lines up to the unmatched '}' are taken as the body: one error, nothing cascades.
+  auto p = parse_text("task t\n  wait 1 s\n  if a {\n    wait 2 s\n  }\n}\nlet b = 1\n");
+  EXPECT_THAT(p->errors(), ElementsAre("1:7 syntax: expected '{' to begin the task body, found the end of the line"));
+  EXPECT_EQ(to_sexpr(*p->script),
+            "(task t (block (wait (num 1 s)) (if (branch a (block (wait (num 2 s)))))))\n(let b (num 1))\n");
+  EXPECT_THAT(errs("proc p(x)\n  print x\n}\n"),
+              ElementsAre("1:10 syntax: expected '{' to begin the body of proc 'p', found the end of the line"));
+  // No unmatched '}' before the next task: no guess; the lines are read as top-level statements.
+  EXPECT_THAT(errs("task t\n  print 1\ntask u {\n}\n"),
+              ElementsAre("1:7 syntax: expected '{' to begin the task body, found the end of the line"));
+  // Inside a block the '}' may close the enclosing block: no guess either.
+  EXPECT_THAT(errs("task t {\n  for i in 1 .. 2\n    print i\n}\n"),
+              ElementsAre("2:18 syntax: expected '{' to begin the loop body, found the end of the line"));
 }
 
 TEST(ParserErrors, PropertyValues) {
@@ -688,8 +721,10 @@ TEST(ParserErrors, Names) {
   EXPECT_THAT(errs("let to = 3"), ElementsAre("1:5 syntax: expected a name after 'let', found 'to', which is a reserved word"));
   EXPECT_THAT(errs("cable 3 {}"), ElementsAre("1:7 syntax: expected a name after 'cable', found '3'"));
   EXPECT_THAT(errs("task {}"), ElementsAre("1:6 syntax: expected a task name after 'task', found '{'"));
-  EXPECT_THAT(errs("print a.at"),
-              ElementsAre("1:9 syntax: expected a member name after '.', found 'at', which is a reserved word"));
+  // After '.' a reserved word is a member name (`f.at`, the position of a frame).
+  EXPECT_TRUE(errs("print a.at, b.to").empty());
+  EXPECT_THAT(errs("print a."), ElementsAre("1:9 syntax: expected a member name after '.', found the end of the file"));
+  EXPECT_THAT(errs("print a.3"), ElementsAre("1:9 syntax: expected a member name after '.', found '3'"));
 }
 
 TEST(ParserErrors, Statements) {
@@ -811,7 +846,8 @@ let x = 1 +* 2
             "(decl cable hose (block (decl clip base (at (num 0 m)) (fixed) (pose (vec (num 0.45) (num 0.10) (num 0.95) m)) "
             "(dir -x))))\n"
             "(task connect (block (move-along (. hose base) p (tolerance (num 30 mm) (num 1 mm))) (wait (num 2 s)) "
-            "(print \"done\")))\n");
+            "(print \"done\")))\n"
+            "(let x <error>)\n");
 }
 
 TEST(ParserErrors, TooManyErrorsStops) {
@@ -848,7 +884,7 @@ TEST(ParserLimits, ParenthesesNestUpTo256) {
   // Far deeper input: one diagnostic, no crash, the next statement still parsed.
   auto p = parse_text(nested_parens(200000) + "let y = 1\n");
   EXPECT_EQ(p->errors().size(), 1u);
-  EXPECT_EQ(to_sexpr(*p->script), "(let y (num 1))\n");
+  EXPECT_EQ(to_sexpr(*p->script), "(let x <error>)\n(let y (num 1))\n");
 }
 
 TEST(ParserLimits, BlocksAndExpressionsCountTogether) {

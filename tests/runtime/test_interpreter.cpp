@@ -3,6 +3,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <ostream>
+#include <string>
+#include <vector>
+
 #include "tests/runtime/runtime_test_util.hpp"
 
 namespace marionette::runtime::testing {
@@ -233,9 +237,13 @@ task t {
 }
 
 struct ErrorCase {
+  const char* name;  // the test's name in ctest (letters and digits only)
   const char* script;
   const char* message;
 };
+
+// gtest prints a parameter in its messages (and in --gtest_list_tests): the name, not its bytes.
+void PrintTo(const ErrorCase& c, std::ostream* out) { *out << c.name; }
 
 class RuntimeErrors : public ::testing::TestWithParam<ErrorCase> {};
 
@@ -247,28 +255,29 @@ TEST_P(RuntimeErrors, AreReportedNotPassedOn) {
 
 INSTANTIATE_TEST_SUITE_P(
     Interpreter, RuntimeErrors,
-    ::testing::Values(ErrorCase{"proc f(v) { print normalize(v) }\ntask t { f(v: (0, 0, 0) m) }", "normalize of the zero vector"},
-                      ErrorCase{"proc f(x) { print sqrt(x) }\ntask t { f(x: -4 m^2) }", "square root of a negative number"},
-                      ErrorCase{"proc f(xs) { print min(xs) }\ntask t { f(xs: []) }", "'min' of an empty list"},
-                      ErrorCase{"proc f(i) { print [1, 2][i] }\ntask t { f(i: 2) }", "past the end of a list of 2"},
-                      ErrorCase{"proc f(i) { print [1, 2][i] }\ntask t { f(i: 0.5) }", "non-negative integer"},
-                      ErrorCase{"proc f(x) { print asin(x) }\ntask t { f(x: 2) }", "expects a value in [-1, 1]"},
-                      ErrorCase{"proc f(x) { print atan2(x, x) }\ntask t { f(x: 0 m) }", "atan2(0, 0) is undefined"},
-                      ErrorCase{"proc f(x) { print x ^ 400 }\ntask t { f(x: 10) }", "not a finite number"},
-                      ErrorCase{"proc f(x) { print (-8) ^ x }\ntask t { f(x: 0.5) }", "no real value"},
-                      ErrorCase{"proc f(x) { print 1 / x }\ntask t { f(x: 0) }", "division by zero"},
-                      ErrorCase{"proc f(a, b) { print a + b }\ntask t { f(a: 1 m, b: 1 N) }", "cannot add length (m) and force (N)"},
-                      ErrorCase{"proc f(a) { print a in mm }\ntask t { f(a: 1 N) }", "cannot convert force (N) to mm"},
-                      ErrorCase{"proc f(s) { for i in 1 .. 3 step s { print i } }\ntask t { f(s: 0) }", "must not be zero"},
-                      ErrorCase{"proc f(d) { print frame(at: (0, 0, 0) m, dir: d) }\ntask t { f(d: (0, 0, 0)) }",
+    ::testing::Values(ErrorCase{"NormalizeZeroVector", "proc f(v) { print normalize(v) }\ntask t { f(v: (0, 0, 0) m) }", "normalize of the zero vector"},
+                      ErrorCase{"SqrtOfNegative", "proc f(x) { print sqrt(x) }\ntask t { f(x: -4 m^2) }", "square root of a negative number"},
+                      ErrorCase{"MinOfEmptyList", "proc f(xs) { print min(xs) }\ntask t { f(xs: []) }", "'min' of an empty list"},
+                      ErrorCase{"IndexPastEnd", "proc f(i) { print [1, 2][i] }\ntask t { f(i: 2) }", "past the end of a list of 2"},
+                      ErrorCase{"IndexNotInteger", "proc f(i) { print [1, 2][i] }\ntask t { f(i: 0.5) }", "non-negative integer"},
+                      ErrorCase{"AsinOutOfRange", "proc f(x) { print asin(x) }\ntask t { f(x: 2) }", "expects a value in [-1, 1]"},
+                      ErrorCase{"Atan2OfZeroZero", "proc f(x) { print atan2(x, x) }\ntask t { f(x: 0 m) }", "atan2(0, 0) is undefined"},
+                      ErrorCase{"PowerOverflow", "proc f(x) { print x ^ 400 }\ntask t { f(x: 10) }", "not a finite number"},
+                      ErrorCase{"NegativeBaseFractionalPower", "proc f(x) { print (-8) ^ x }\ntask t { f(x: 0.5) }", "no real value"},
+                      ErrorCase{"DivisionByZero", "proc f(x) { print 1 / x }\ntask t { f(x: 0) }", "division by zero"},
+                      ErrorCase{"AddLengthAndForce", "proc f(a, b) { print a + b }\ntask t { f(a: 1 m, b: 1 N) }", "cannot add length (m) and force (N)"},
+                      ErrorCase{"ConvertForceToMm", "proc f(a) { print a in mm }\ntask t { f(a: 1 N) }", "cannot convert force (N) to mm"},
+                      ErrorCase{"ZeroRangeStep", "proc f(s) { for i in 1 .. 3 step s { print i } }\ntask t { f(s: 0) }", "must not be zero"},
+                      ErrorCase{"FrameZeroDirection", "proc f(d) { print frame(at: (0, 0, 0) m, dir: d) }\ntask t { f(d: (0, 0, 0)) }",
                                 "cannot be the zero vector"},
-                      ErrorCase{"proc f(p) { print line(p, p) }\ntask t { f(p: (1, 1, 1) m) }", "coincide"},
-                      ErrorCase{"proc f(d) { print hollow_circle(outer: 10 mm, inner: d) }\ntask t { f(d: 12 mm) }",
+                      ErrorCase{"LineCoincidentPoints", "proc f(p) { print line(p, p) }\ntask t { f(p: (1, 1, 1) m) }", "coincide"},
+                      ErrorCase{"HollowCircleInnerTooLarge", "proc f(d) { print hollow_circle(outer: 10 mm, inner: d) }\ntask t { f(d: 12 mm) }",
                                 "must be smaller than the outer"},
-                      ErrorCase{"task t { print time() }\ntask u { print force(hose.a) }\n"
+                      ErrorCase{"QueryBeforeFirstFrame", "task t { print time() }\ntask u { print force(hose.a) }\n"
                                 "import \"materials\"\ncable hose { length 1 m section circle(diameter: 1 cm) material rubber\n"
                                 "  clip a at 0 m }",
-                                "no frame has been computed yet"}));
+                                "no frame has been computed yet"}),
+    [](const ::testing::TestParamInfo<ErrorCase>& info) { return std::string(info.param.name); });
 
 TEST(Interpreter, FramesAndMembers) {
   EXPECT_THAT(outputs(R"(task t {

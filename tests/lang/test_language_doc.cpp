@@ -1,0 +1,161 @@
+// docs/language.md stays true: every ```task code block in it is a script that `marionette check`
+// accepts (run in-process against the real stdlib).
+//
+// A block may be preceded by a marker line
+//   <!-- example NAME [after OTHER] [files PATH...] -->
+// NAME names the block; `after OTHER` checks it appended to OTHER (and OTHER's own predecessors),
+// so that a section can use the scene declared by an earlier one; `files` creates empty files
+// (relative to the script) that the block imports or loads as meshes. Blocks fenced otherwise
+// (```ebnf, ```text, plain ```) are not checked.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "lang/commands.hpp"
+#include "tests/lang/check_test_util.hpp"
+
+namespace marionette::lang {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Example {
+  std::string name;
+  std::string after;
+  std::vector<std::string> files;
+  std::string text;
+  int line = 0;  // the line of the opening fence in the doc
+};
+
+fs::path doc_path() { return (fs::path(__FILE__).parent_path() / ".." / ".." / "docs" / "language.md").lexically_normal(); }
+
+std::vector<Example> examples(const std::string& doc, std::string& problems) {
+  std::vector<Example> out;
+  std::istringstream in(doc);
+  std::string line, marker;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    if (line.rfind("<!-- example ", 0) == 0) {
+      marker = line;
+      continue;
+    }
+    if (line == "```task") {
+      Example e;
+      e.line = number;
+      e.name = "line" + std::to_string(number);
+      if (!marker.empty()) {
+        std::istringstream words(marker.substr(12));
+        std::string w;
+        words >> e.name;
+        std::string mode;
+        while (words >> w && w != "-->") {
+          if (w == "after" || w == "files") {
+            mode = w;
+          } else if (mode == "after") {
+            e.after = w;
+          } else if (mode == "files") {
+            e.files.push_back(w);
+          } else {
+            problems += "line " + std::to_string(number - 1) + ": unknown word '" + w + "' in the example marker\n";
+          }
+        }
+      }
+      while (std::getline(in, line) && line != "```") {
+        ++number;
+        e.text += line + "\n";
+      }
+      ++number;
+      out.push_back(std::move(e));
+    }
+    if (!line.empty()) marker.clear();
+  }
+  return out;
+}
+
+class Files {
+public:
+  Files() {
+    std::random_device rd;
+    dir_ = fs::temp_directory_path() / ("marionette-doc-" + std::to_string(rd()) + std::to_string(rd()));
+    fs::create_directories(dir_);
+  }
+  ~Files() {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+  Files(const Files&) = delete;
+  Files& operator=(const Files&) = delete;
+  std::string write(const std::string& name, const std::string& text) const {
+    const fs::path p = dir_ / name;
+    fs::create_directories(p.parent_path());
+    std::ofstream(p) << text;
+    return p.string();
+  }
+
+private:
+  fs::path dir_;
+};
+
+TEST(LanguageDoc, EveryTaskBlockPassesCheck) {
+  std::ifstream in(doc_path());
+  ASSERT_TRUE(in) << "cannot read " << doc_path();
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  std::string problems;
+  const std::vector<Example> all = examples(buffer.str(), problems);
+  EXPECT_EQ(problems, "");
+  ASSERT_GE(all.size(), 10u) << "the examples of docs/language.md were not found";
+  std::map<std::string, const Example*> by_name;
+  for (const auto& e : all) {
+    EXPECT_TRUE(by_name.emplace(e.name, &e).second) << "two examples named " << e.name;
+  }
+  for (const auto& e : all) {
+    SCOPED_TRACE("the example at docs/language.md:" + std::to_string(e.line) + " (" + e.name + ")");
+    // The chain of predecessors, first to last.
+    std::vector<const Example*> chain{&e};
+    while (!chain.back()->after.empty() && chain.size() < 50) {
+      auto it = by_name.find(chain.back()->after);
+      ASSERT_NE(it, by_name.end()) << "no example named " << chain.back()->after;
+      chain.push_back(it->second);
+    }
+    std::string text;
+    Files files;
+    for (auto it = chain.rbegin(); it != chain.rend(); ++it) {
+      text += (*it)->text;
+      for (const auto& f : (*it)->files) files.write(f, "");
+    }
+    CheckCommand command;
+    command.files = {files.write("example.task", text)};
+    command.stdlib_dir = testing::real_stdlib_dir();
+    std::ostringstream out, err;
+    EXPECT_EQ(run_check(command, out, err), kExitOk) << err.str() << "--- the script checked:\n" << text;
+  }
+}
+
+// The marker syntax itself: a wrong marker must not silently check nothing.
+TEST(LanguageDoc, MarkersAreRead) {
+  std::string problems;
+  const auto e = examples("<!-- example a files x.task -->\n```task\nlet x = 1\n```\n\n<!-- example b after a -->\n"
+                          "```task\nprint x\n```\n```ebnf\nnot = checked ;\n```\n<!-- example c bogus -->\n```task\n```\n",
+                          problems);
+  ASSERT_EQ(e.size(), 3u);
+  EXPECT_EQ(e[0].name, "a");
+  EXPECT_EQ(e[0].files, std::vector<std::string>{"x.task"});
+  EXPECT_EQ(e[0].text, "let x = 1\n");
+  EXPECT_EQ(e[0].line, 2);
+  EXPECT_EQ(e[1].name, "b");
+  EXPECT_EQ(e[1].after, "a");
+  EXPECT_EQ(e[1].line, 7);
+  EXPECT_EQ(e[2].name, "c");
+  EXPECT_EQ(problems, "line 13: unknown word 'bogus' in the example marker\n");
+}
+
+}  // namespace
+}  // namespace marionette::lang
