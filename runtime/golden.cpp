@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <set>
 #include <sstream>
@@ -16,21 +17,24 @@ namespace {
 constexpr int kGoldenFormat = 1;
 constexpr double kPi = 3.14159265358979323846;
 
-double round_to(double x, double step) {
-  const double r = std::round(x / step) * step;
+// x rounded to `decimals` decimal places (negative: tens, hundreds, ...). Dividing by an exact
+// power of ten gives the double nearest to the decimal, so the shortest printed form is short.
+double round_decimals(double x, int decimals) {
+  if (!std::isfinite(x)) return 0.0;
+  const double p = std::pow(10.0, std::abs(decimals));
+  const double r = decimals >= 0 ? std::round(x * p) / p : std::round(x / p) * p;
   return r == 0.0 ? 0.0 : r;  // no "-0"
 }
 
 // Four significant digits, at least 1e-3 resolution (forces in N).
 double round_significant(double x) {
   if (x == 0.0 || !std::isfinite(x)) return 0.0;
-  const double magnitude = std::floor(std::log10(std::fabs(x)));
-  const double step = std::max(std::pow(10.0, magnitude - 3.0), 1e-3);
-  return round_to(x, step);
+  const int magnitude = static_cast<int>(std::floor(std::log10(std::fabs(x))));
+  return round_decimals(x, std::min(3, 3 - magnitude));
 }
 
-nlohmann::json vec_json(const Vec3& v, double step) {
-  return nlohmann::json::array({round_to(v.x, step), round_to(v.y, step), round_to(v.z, step)});
+nlohmann::json vec_json(const Vec3& v, int decimals) {
+  return nlohmann::json::array({round_decimals(v.x, decimals), round_decimals(v.y, decimals), round_decimals(v.z, decimals)});
 }
 
 std::string number_text(double x) {
@@ -41,8 +45,9 @@ std::string number_text(double x) {
 
 bool is_scalar(const nlohmann::json& j) { return !j.is_object() && !j.is_array(); }
 
+// Arrays of numbers go on one line; objects have one key per line (diffs show one number each).
 bool is_leaf(const nlohmann::json& j) {
-  return std::all_of(j.begin(), j.end(), [](const nlohmann::json& e) { return is_scalar(e); });
+  return j.empty() || (j.is_array() && std::all_of(j.begin(), j.end(), [](const nlohmann::json& e) { return is_scalar(e); }));
 }
 
 void write_json(std::ostringstream& os, const nlohmann::json& j, int indent) {
@@ -175,7 +180,7 @@ nlohmann::json golden_summary(const RunState& state, const lang::SourceManager& 
     }
     nlohmann::json peak_load = nlohmann::json::object();
     for (const auto& [joint, value] : loads)
-      if (value >= kGoldenLoadFloor) peak_load[joint] = round_to(value, 1e-4);
+      if (value >= kGoldenLoadFloor) peak_load[joint] = round_decimals(value, 4);
     op["peak_load"] = peak_load;
     nlohmann::json peak_force = nlohmann::json::object();
     for (const auto& [clip, value] : forces) peak_force[clip] = round_significant(value);
@@ -192,9 +197,9 @@ nlohmann::json golden_summary(const RunState& state, const lang::SourceManager& 
         const std::string name = state.scene.clip_name(clip);
         if (!done.insert(name).second) continue;
         nlohmann::json pose;
-        pose["position"] = vec_json(cf->pose->position, 1e-4);
-        pose["dir"] = vec_json(cf->pose->dir(), 1e-4);
-        pose["up"] = vec_json(cf->pose->up(), 1e-4);
+        pose["position"] = vec_json(cf->pose->position, 4);
+        pose["dir"] = vec_json(cf->pose->dir(), 4);
+        pose["up"] = vec_json(cf->pose->up(), 4);
         held_json[name] = pose;
       }
     }

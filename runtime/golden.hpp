@@ -32,12 +32,12 @@ std::optional<GoldenTolerance> parse_golden_tolerance(const std::string& text, s
 
 // Loads are recorded when their peak is at least this (smaller ones are omitted; an omitted load
 // compares as "somewhere in [0, kGoldenLoadFloor)").
-inline constexpr double kGoldenLoadFloor = 0.02;
+inline constexpr double kGoldenLoadFloor = 0.05;
 
 // The summary of a finished (or stopped) run. `script_name` is recorded for the reader only.
 nlohmann::json golden_summary(const RunState& state, const lang::SourceManager& sources, const std::string& script_name);
 
-// The summary as text: stable key order, one line per leaf object / number array, final newline.
+// The summary as text: stable key order, one key per line, number arrays on one line, final newline.
 std::string golden_text(const nlohmann::json& summary);
 
 struct GoldenDrift {

@@ -86,7 +86,7 @@ bool on_line(const lang::SourceManager& sources, std::uint32_t main_file, lang::
 }
 
 std::string quoted(const Directive& d) {
-  return "'" + d.text + "'" + (d.line_bound ? " at line " + std::to_string(d.line) : " (declared at line " + std::to_string(d.line) + ")");
+  return "\"" + d.text + "\"" + (d.line_bound ? " at line " + std::to_string(d.line) : " (declared at line " + std::to_string(d.line) + ")");
 }
 
 void fail(ScriptResult& r, TestStatus status, const std::string& reason) {
@@ -267,8 +267,6 @@ void judge_check(ScriptResult& r, const ScriptDirectives& dirs, const lang::Sour
       r.details.push_back("unexpected error (no '# expect error:' matches it):\n" + diags.render_text(*got));
     }
   }
-  if (r.status != TestStatus::pass && !errors.empty() && r.details.size() < errors.size() + expected.size())
-    r.details.push_back("the diagnostics were:\n" + diags.render_all_text());
 }
 
 bool stack_on_line(const lang::SourceManager& sources, std::uint32_t main_file, const std::vector<CallSite>& stack, std::uint32_t line) {
@@ -486,7 +484,17 @@ std::string result_line(const ScriptResult& r, bool show_time) {
   line += r.path;
   if (show_time) line += "  (" + seconds_text(r.seconds) + " s)";
   if (!r.golden_note.empty()) line += "  [" + r.golden_note + "]";
-  if (r.status != TestStatus::pass && !r.reason.empty()) line += "  " + (r.status == TestStatus::skip ? "skipped: " : std::string()) + r.reason;
+  if (r.status != TestStatus::pass && !r.reason.empty()) {
+    // The full text is in the details below; the line stays readable.
+    std::string reason = r.reason;
+    constexpr std::size_t kMax = 160;
+    if (reason.size() > kMax) {
+      std::size_t cut = kMax;
+      while (cut > 0 && (static_cast<unsigned char>(reason[cut]) & 0xC0) == 0x80) --cut;  // not inside a UTF-8 character
+      reason = reason.substr(0, cut) + "...";
+    }
+    line += "  " + (r.status == TestStatus::skip ? "skipped: " : std::string()) + reason;
+  }
   return line;
 }
 

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Sets up, builds and runs every test of marionette:
-#   1. the Release build (warnings as errors) and all of its tests (unit, golden diagnostics, scripts);
+#   1. the Release build (warnings as errors) and all of its tests (unit, golden diagnostics), then the
+#      script regression suite (`marionette test tests/scripts examples`, docs/testing.md);
 #   2. the unit tests again under AddressSanitizer + UndefinedBehaviorSanitizer;
 #   3. the libFuzzer target over lex + parse + check for a bounded time (FUZZ_SECONDS, default 60).
 set -euo pipefail
@@ -28,6 +29,16 @@ cmake --build build -j "$jobs"
 status=0
 run_ctest release build || status=1
 
+echo "== Script regression suite (tests/scripts and examples; docs/testing.md)"
+set +e
+build/runtime/marionette test tests/scripts examples -j "$jobs" --junit build/scripts-junit.xml 2>&1 \
+  | tee build/scripts-summary.log
+script_rc=${PIPESTATUS[0]}
+set -e
+line=$(grep -E "^[0-9]+ passed, [0-9]+ failed" build/scripts-summary.log | tail -n 1 || true)
+summary+=("scripts: ${line:-the runner did not finish (exit $script_rc)}")
+[ "$script_rc" -eq 0 ] || status=1
+
 echo "== AddressSanitizer + UndefinedBehaviorSanitizer build (unit tests)"
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMARIONETTE_SANITIZE=ON \
   -DMARIONETTE_BENCH=OFF -DMARIONETTE_WERROR=ON >/dev/null
@@ -50,6 +61,8 @@ passed=0; failed=0
 for s in "${summary[@]}"; do
   if [[ $s =~ ([0-9]+)%\ tests\ passed,\ ([0-9]+)\ tests?\ failed\ out\ of\ ([0-9]+) ]]; then
     failed=$((failed + BASH_REMATCH[2])); passed=$((passed + BASH_REMATCH[3] - BASH_REMATCH[2]))
+  elif [[ $s =~ ^scripts:\ ([0-9]+)\ passed,\ ([0-9]+)\ failed ]]; then
+    passed=$((passed + BASH_REMATCH[1])); failed=$((failed + BASH_REMATCH[2]))
   fi
 done
 [ "$status" -eq 0 ] || [ "$failed" -gt 0 ] || failed=1
