@@ -134,9 +134,18 @@ struct Step {
   double tolerance = 0.0;
   std::vector<std::pair<Reach, Isometry3d>> reach;  // reaching hands and their grip targets
   Vector3d snap_force = Vector3d::Zero();           // on the clip's holders (total)
+  double release_scale = 0.0;                       // share of the let-go loads still felt
 };
 
-enum class OpKind { none, reach, motion, single, instant };
+// The load a hand that lets go still feels while it eases off (release): the cable's wrench on it
+// at the moment of the release, at the grip frame origin.
+struct EasingLoad {
+  int manikin = 0;
+  int hand = 0;
+  Vector3d force = Vector3d::Zero(), torque = Vector3d::Zero();
+};
+
+enum class OpKind { none, reach, motion, single, instant, release };
 
 // One manikin's logical state.
 struct Body {
@@ -173,6 +182,7 @@ struct State {
   double path_length = 0.0;
   PathPtr path;
   std::vector<Reach> reaches;
+  std::vector<EasingLoad> easing;
   double snap_force = 0.0, snap_over = 0.0;
   int snap_fixture = -1;
   double last_force = -1.0;
@@ -352,7 +362,8 @@ std::string AssemblyExecutor::Impl::prepare(const Scene& s, ModelLayout& layout)
 std::string AssemblyExecutor::Impl::prepare_cables(const Scene& s, ModelLayout& layout) {
   cable::NetworkSpec net;
   // Clip groups: a free group is solved for (its pose is an initial guess: the declared one, else
-  // the mean of the posed clips of its cables); a prescribed group sits at its declared pose.
+  // the mean of the anchors of its cables — their posed clips and the other groups' declared
+  // positions); a prescribed group sits at its declared pose.
   std::vector<Isometry3d> group_pose(s.clip_groups.size(), Isometry3d::Identity());
   for (std::size_t g = 0; g < s.clip_groups.size(); ++g) {
     const ClipGroupSpec& gs = s.clip_groups[g];
@@ -362,11 +373,14 @@ std::string AssemblyExecutor::Impl::prepare_cables(const Scene& s, ModelLayout& 
     } else {
       int count = 0;
       for (const ClipRef& c : gs.clips)
-        for (const ClipSpec& other : s.cables.at(c.cable).clips)
-          if (other.position && !other.group) {
-            p += ev(*other.position);
+        for (const ClipSpec& other : s.cables.at(c.cable).clips) {
+          if (other.group && *other.group == g) continue;
+          const std::optional<Vec3> at = other.group ? s.clip_groups.at(*other.group).position : other.position;
+          if (at) {
+            p += ev(*at);
             ++count;
           }
+        }
       if (count == 0) return "clip_group " + gs.name + " has no pose and none of its cables has a clip with a pose to place it by";
       p /= count;
     }
@@ -578,14 +592,36 @@ BeginResult AssemblyExecutor::begin(const Operation& operation, const ExecutionC
           st.du = st.du_max;
           return {};
         } else if constexpr (std::is_same_v<T, ReleaseOp>) {
+          // The hand lets go gradually: over the release frames the load it felt falls linearly to
+          // zero while the hand is free, so a manikin that leaned into a push can stand up again
+          // (one frame when the hand felt nothing).
           const std::size_t m = k.hand.manikin;
           st.involved.at(m) = 1;
-          st.kind = OpKind::single;
+          st.kind = OpKind::release;
+          st.easing.clear();
+          const manikin::ManikinModel& model = *I.models[m];
+          manikin::ManikinData data(model);
+          manikin::forward_kinematics(model, data, st.bodies[m].q);
           for (int h = 0; h < 2; ++h)
             if (k.hand.hand == Hand::both || hand_index(k.hand.hand) == h) {
-              st.bodies[m].hands[static_cast<std::size_t>(h)].active = false;
+              Hold& hold = st.bodies[m].hands[static_cast<std::size_t>(h)];
+              if (hold.active && I.cable && st.feedback && st.snapped[static_cast<std::size_t>(I.net(hold.clip))] < 0) {
+                const int n = I.net(hold.clip);
+                const cable::ClipWrench w = I.cable->handle_wrench(I.handle_of(n));
+                const double share = 1.0 / static_cast<double>(I.holders(hold.clip).size());
+                const int f = model.frame_index(grip_frame(h)).value();
+                const Vector3d r = w.point - data.frame_position[static_cast<std::size_t>(f)];
+                EasingLoad e;
+                e.manikin = static_cast<int>(m);
+                e.hand = h;
+                e.force = -share * w.force;
+                e.torque = -share * w.torque + r.cross(e.force);
+                st.easing.push_back(e);
+              }
+              hold.active = false;
               st.bodies[m].supports[static_cast<std::size_t>(h)].active = false;
             }
+          st.steps = st.easing.empty() ? 1 : I.options.release_frames;
           return {};
         } else if constexpr (std::is_same_v<T, SupportOp>) {
           if (k.limb.kind != EntityKind::hand) return fail("support with a foot is not modelled by the coupled executor");
@@ -656,6 +692,16 @@ NextResult AssemblyExecutor::next(Frame& frame, const ExecutionContext& context)
       step.last = true;
       r = I.solve(step, frame);
       break;
+    case OpKind::release: {
+      const int k = st.step_index + 1;
+      step.parameter = static_cast<double>(k) / st.steps;
+      step.last = k >= st.steps;
+      step.dt = 0.1;
+      step.release_scale = 1.0 - step.parameter;
+      r = I.solve(step, frame);
+      ++st.step_index;
+      break;
+    }
     case OpKind::reach: {
       if (st.step_index == 0) {
         for (Reach& reach : st.reaches) {
@@ -869,6 +915,16 @@ NextResult AssemblyExecutor::Impl::solve_once(const Step& step, Frame& frame, bo
         p.loads.push_back(snap);
       }
     }
+    if (step.release_scale > 0)
+      for (const EasingLoad& e : st.easing)
+        if (e.manikin == static_cast<int>(m)) {
+          posture::ExternalLoad load;
+          load.label = "letting go";
+          load.frame = grip_frame(e.hand);
+          load.constant.force = step.release_scale * e.force;
+          load.constant.torque = step.release_scale * e.torque;
+          p.loads.push_back(load);
+        }
     if (b.have_posture) part.start = b.warm;
     else part.start.configuration = b.q;
     part.start.previous_configuration = b.q;

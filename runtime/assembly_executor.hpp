@@ -13,6 +13,7 @@ struct AssemblyExecutorOptions {
   std::string stdlib_dir;        // where manikin/manikin.json lives; empty: MARIONETTE_STDLIB_DIR
   double step_length = 0.01;     // m, default motion step of `move` when `steps` is not written
   int reach_frames = 5;          // frames of a grasp's reach motion
+  int release_frames = 4;        // frames over which a released hand's load eases off
   double speed = 0.25;           // m/s of the held clip, for the motion clock
   int max_coupling_iterations = 30;
 };

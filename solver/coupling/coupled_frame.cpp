@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "solver/manikin/data.hpp"
@@ -152,6 +153,12 @@ CoupledSceneResult solve_scene(cable::CableSolver& cable, const std::vector<Mani
   std::vector<Vector6d> previous_wrench;
   std::vector<Eigen::Isometry3d> previous_pose;
   bool have_posture = false;
+  // Fixed-point residual: how far the hands' clip poses are from the poses the cable was solved
+  // at (scaled by the tolerances), and the relaxation of the pose update. A full step (1) is the
+  // Newton-like step of the linearised cable; when the residual stops contracting (the cable's
+  // nonlinearity over a large rotation) the update is under-relaxed.
+  double residual = 0.0, previous_residual = std::numeric_limits<double>::infinity();
+  double relaxation = 1.0;
   std::vector<std::vector<std::shared_ptr<const HeldClipWrench>>> last_model(parts.size());
   for (std::size_t t = 0; t < parts.size(); ++t) last_model[t].resize(parts[t].held.size());
   auto feels_cable = [&](std::size_t t) {
@@ -183,10 +190,8 @@ CoupledSceneResult solve_scene(cable::CableSolver& cable, const std::vector<Mani
     // 2. Converged? (poses and wrenches of two successive iterations agree)
     if (have_posture) {
       double dpose = 0.0, dwrench = 0.0;
+      dpose = residual;
       for (std::size_t k = 0; k < slots.size(); ++k) {
-        const double dp = (poses[k].translation() - previous_pose[k].translation()).norm();
-        const double da = log_so3(poses[k].linear() * previous_pose[k].linear().transpose()).norm();
-        dpose = std::max({dpose, dp / settings.position_tolerance, da / settings.angle_tolerance});
         const double df = (wrench[k].head<3>() - previous_wrench[k].head<3>()).norm() / (wrench[k].head<3>().norm() + settings.force_floor);
         const double dt = (wrench[k].tail<3>() - previous_wrench[k].tail<3>()).norm() / (wrench[k].tail<3>().norm() + settings.torque_floor);
         dwrench = std::max({dwrench, df, dt});
@@ -243,7 +248,8 @@ CoupledSceneResult solve_scene(cable::CableSolver& cable, const std::vector<Mani
                                                out.posture.max_inequality_violation <= 1e-6);
       if (!usable) {
         result.message = std::string("posture ") + posture::status_name(out.posture.status) + ": " + out.posture.message;
-        for (const auto& inf : out.posture.infeasibility) result.message += "; " + inf.explanation;
+        for (const auto& inf : out.posture.infeasibility)
+          if (result.message.find(inf.explanation) == std::string::npos) result.message += "; " + inf.explanation;
         result.failed_manikin = static_cast<int>(t);
         return result;
       }
@@ -256,13 +262,31 @@ CoupledSceneResult solve_scene(cable::CableSolver& cable, const std::vector<Mani
     previous_pose = poses;
     previous_wrench = wrench;
 
-    // 4. New clip poses from the hands.
+    // 4. New clip poses from the hands (under-relaxed when the iteration does not contract).
+    residual = 0.0;
+    std::vector<Eigen::Isometry3d> from_hands(slots.size());
     for (std::size_t k = 0; k < slots.size(); ++k) {
       const auto [t, i] = first_holder[static_cast<std::size_t>(slots[k].first_holder)];
       int frame = -1;
       for (const Holder& h : holders[t])
         if (h.held == i) frame = h.frame;
-      poses[k] = hand_pose(t, frame) * parts[t].held[i].hand_to_clip;
+      from_hands[k] = hand_pose(t, frame) * parts[t].held[i].hand_to_clip;
+      const double dp = (from_hands[k].translation() - poses[k].translation()).norm();
+      const double da = log_so3(from_hands[k].linear() * poses[k].linear().transpose()).norm();
+      residual = std::max({residual, dp / settings.position_tolerance, da / settings.angle_tolerance});
+    }
+    if (residual > 0.9 * previous_residual && residual > 1.0) relaxation = std::max(0.125, 0.5 * relaxation);
+    previous_residual = residual;
+    for (std::size_t k = 0; k < slots.size(); ++k) {
+      if (relaxation >= 1.0 || !settings.feedback) {
+        poses[k] = from_hands[k];
+      } else {
+        const Eigen::Quaterniond a(poses[k].linear()), b(from_hands[k].linear());
+        Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+        T.linear() = a.slerp(relaxation, b).toRotationMatrix();
+        T.translation() = (1.0 - relaxation) * poses[k].translation() + relaxation * from_hands[k].translation();
+        poses[k] = T;
+      }
     }
     if (slots.empty()) {
       result.converged = true;

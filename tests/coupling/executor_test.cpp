@@ -1,10 +1,9 @@
 // The AssemblyExecutor on minimal scenes: each operation, coupled equilibrium per frame, feedback,
 // runtime diagnostics, several manikins, clip groups, snapshot/restore.
 //
-// Scene: male50 at the origin facing +x; a 0.6 m rod (EI 0.5 N m^2, 0.4 kg/m) from a clip `end`
-// in front of the right hand to a fixed `base` 0.5 m further forward, so it bows and loads the
-// hand. The clip's dir is +z (the rod leaves the hand upwards) and up -x, so the right palm faces
-// +y (the body's midline) with the thumb up: a handshake grip.
+// Scene: male50 at the origin facing +x; a 0.6 m rod (EI 0.5 N m^2, 0.4 kg/m) hangs from a clip
+// `end` in front of the right hand (its dir -z: the rod leaves the hand downwards) in a J to a
+// fixed `base` lower and further forward, so the hand carries weight and bending.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -36,8 +35,8 @@ cable rod {
   length 0.6 m
   material stiff
   elements 24
-  clip end  at 0 m   fixed pose (0.38, -0.22, 1.00) m dir +z up -x
-  clip base at 0.6 m fixed pose (0.70, -0.22, 1.20) m dir -z up -x
+  clip end  at 0 m   fixed pose (0.38, -0.22, 1.00) m dir -z up -x
+  clip base at 0.6 m fixed pose (0.75, -0.22, 0.75) m dir +x up +z
 }
 )";
 
@@ -125,7 +124,7 @@ task t {
   // The grip frame is at the clip with z along the clip's dir (its roll the approach chose).
   const Eigen::Isometry3d grip = frame_pose(f, "right_hand_grip");
   EXPECT_LT((grip.translation() - ev(c->pose->position)).norm(), 1e-5);
-  EXPECT_LT((grip.linear().col(2) - Eigen::Vector3d::UnitZ()).norm(), 1e-4);
+  EXPECT_LT((grip.linear().col(2) + Eigen::Vector3d::UnitZ()).norm(), 1e-4);
   // The bowed rod pushes on the hand: more than its weight share, and balance holds with it.
   EXPECT_GT(norm(c->wrench->force), 0.5);
   EXPECT_LT(force_balance_error(f), 1e-3);
@@ -183,10 +182,10 @@ task t {
 }
 
 TEST(Executor, MoveStepShrinksWhereTheCableForceChangesFast) {
-  // Pulling the rod end away from the base stretches the rod towards straight: the force grows
+  // Pulling the rod end away from the base draws the rod towards straight: the force grows
   // steeply near the end of the motion, so the step there must be smaller than at the start.
   auto r = run(std::string(kHeader) + R"(
-path away = line((0.38, -0.22, 1.00) m, (0.38, -0.22, 0.70) m)
+path away = line((0.38, -0.22, 1.00) m, (0.30, -0.22, 1.10) m)
 task t {
   grasp rod.end with right_hand
   move rod.end along away steps 10
@@ -206,7 +205,7 @@ task t {
 
 TEST(Executor, SnapPushesOverTheLastPartAndThenTheFixtureHoldsTheClip) {
   auto r = run(std::string(kHeader) + R"(
-fixture socket at (0.42, -0.22, 1.04) m dir +z up -x
+fixture socket at (0.42, -0.22, 1.04) m dir -z up -x
 task t {
   grasp rod.end with right_hand
   snap rod.end into socket force 30 N over 20 mm
@@ -366,12 +365,13 @@ task t {
 }
 
 TEST(Executor, CableThatCannotBeSolvedIsARuntimeErrorWithTheReason) {
-  // Pulling the end 0.3 m away from the base stretches the 0.6 m rod (EA = 1e5 N) far beyond 10 %.
+  // Pulling the end 0.76 m away from the base would stretch the 0.6 m rod (EA = 1e5 N) by 27 %:
+  // the cable solver rejects strains beyond 10 % (without feedback the hand goes there anyway).
   auto r = run(std::string(kHeader) + R"(
 task t {
   feedback off
   grasp rod.end with right_hand
-  move rod.end to (0.12, -0.22, 0.80) m
+  move rod.end to (0.05, -0.22, 1.05) m
 })");
   const std::string e = error_of(*r);
   EXPECT_NE(e.find("cable"), std::string::npos) << e;
@@ -437,8 +437,8 @@ cable rod {
   length 0.6 m
   material stiff
   elements 24
-  clip end  at 0 m   fixed pose (0.38, -0.22, 1.00) m dir +z up -x
-  clip base at 0.6 m fixed pose (0.82, -0.22, 1.00) m dir -z up +x
+  clip end  at 0 m   fixed pose (0.38, -0.22, 1.00) m dir -z up -x
+  clip base at 0.6 m fixed pose (0.82, -0.22, 1.00) m dir +z up +x
 }
 task t {
   grasp rod.end with a.right_hand
@@ -491,9 +491,9 @@ cable branch {
   clip tip at 0.4 m   fixed
 }
 cable lead {
-  length 0.3 m
+  length 0.7 m
   material soft
-  elements 12
+  elements 24
   clip start at 0 m   fixed
   clip far at 0.3 m   fixed pose (0.60, 0.30, 1.10) m dir +y up +z
 }
