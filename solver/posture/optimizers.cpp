@@ -74,9 +74,16 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
   DenseQpSolver qp;
   Eigen::MatrixXd H(n, n), A_hard(n_hard, n);
   Eigen::VectorXd g(n), d(n), lo(n), hi(n), z_trial(n), b_eq(n_hard), c_hard(n_hard), b_in;
+  Eigen::MatrixXd Hr(n, n);
+  Eigen::VectorXd gr(n), b_elastic(ev.inequalities());
+  Eigen::VectorXd b_soc_eq(n_hard), b_soc_in(ev.inequalities()), inequality0(ev.inequalities()), d_soc(n), z_soc(n);
   const Eigen::MatrixXd no_rows(0, n);
   const Eigen::VectorXd no_values(0);
-  const double trust = 0.5;
+  // Step bound per variable (scaled units): 0.5 rad per joint and contact variable; the root
+  // translations by the clearance influence distance, so that a step cannot carry the body
+  // through an obstacle it does not yet see (pairs beyond that distance are inactive).
+  Eigen::VectorXd trust = Eigen::VectorXd::Constant(n, 0.5);
+  trust.head<3>().setConstant(std::min(0.5, ev.problem().clearance.influence_distance / ev.length_scale()));
   double damping = 1e-6;
   double rho = 1.0;
 
@@ -136,28 +143,52 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
     lo = (ev.lower_bounds() - z).cwiseMax(-trust);
     hi = (ev.upper_bounds() - z).cwiseMin(trust);
     b_in = -ev.inequality;
+    inequality0 = ev.inequality;
     b_eq = -c_hard;
     QpStatus status = qp.solve(H, g, A_hard, b_eq, ev.inequality_jacobian, b_in, lo, hi, d);
     bool restoration = false;
-    if (status != QpStatus::optimal && n_hard > 0) {
-      // The linearised equalities cannot be met within the step bound (far target, singular arm):
-      // an elastic step instead, minimising their residual (plus a little of the objective)
-      // subject to the inequalities and bounds. The merit below still decides whether it is taken.
-      Eigen::MatrixXd Hr = 1e-3 * H;
+    if (status != QpStatus::optimal) {
+      // The linearisation has no solution within the step bound (far target, singular arm, an
+      // obstacle or guided point the linear model cannot clear in one step): an elastic step
+      // instead (Sl1QP-like). It minimises the squared residual of the hard equalities and of the
+      // violated inequalities (plus a little of the objective) subject to the satisfied
+      // inequalities staying satisfied and the violated ones not getting worse — d = 0 is
+      // feasible, so this QP always has a solution. The merit below still decides.
+      Hr = 1e-3 * H;
       Hr.noalias() += 2.0 * A_hard.transpose() * A_hard;
+      gr = 1e-3 * g;
+      gr.noalias() += 2.0 * A_hard.transpose() * c_hard;
+      for (int r = 0; r < ev.inequalities(); ++r) {
+        if (ev.inequality[r] >= 0.0) {
+          b_elastic[r] = b_in[r];
+          continue;
+        }
+        b_elastic[r] = 0.0;
+        const auto a = ev.inequality_jacobian.row(r);
+        Hr.noalias() += 2.0 * a.transpose() * a;
+        gr.noalias() += (2.0 * ev.inequality[r]) * a.transpose();
+      }
       Hr.diagonal().array() += damping;
-      const Eigen::VectorXd gr = 1e-3 * g + 2.0 * A_hard.transpose() * c_hard;
-      status = qp.solve(Hr, gr, no_rows, no_values, ev.inequality_jacobian, b_in, lo, hi, d);
+      status = qp.solve(Hr, gr, no_rows, no_values, ev.inequality_jacobian, b_elastic, lo, hi, d);
       restoration = true;
       ++out.restoration_steps;
     }
     if (status != QpStatus::optimal) {
+      if (trace) {
+        std::fprintf(stderr, "sqp%s it %d QP failed (%d)%s\n", lv ? "(lv)" : "", it, static_cast<int>(status), restoration ? " restoration" : "");
+        for (const auto& gr : ev.inequality_groups()) {
+          const double v = ev.inequality.segment(gr.first, gr.count).minCoeff();
+          if (v < 0) std::fprintf(stderr, "   violated %s %.3e\n", gr.name.c_str(), v);
+        }
+      }
       out.note = status == QpStatus::dependent_equalities
                      ? "linearised equality constraints are dependent (singular posture or redundant constraints)"
                      : "the linearised constraints have no solution within the step bound";
       out.qp_infeasible = true;
       break;
     }
+    out.inequality_multipliers = qp.inequality_multipliers();
+    out.bound_multipliers = qp.bound_multipliers();
     double lambda_max = 0.0;
     if (!restoration && qp.equality_multipliers().size() > 0)
       lambda_max = qp.equality_multipliers().cwiseAbs().maxCoeff();
@@ -190,22 +221,26 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
           accepted = true;
           break;
         }
-        if (alpha == 1.0 && !restoration && n_hard > 0) {
-          // Second-order correction against the Maratos effect: project the trial point back onto
-          // the linearised hard equalities (minimum norm), with the Jacobian of the current point.
-          Eigen::VectorXd c_trial(n_hard);
-          for (int i = 0; i < n_hard; ++i) c_trial[i] = ev.equality[hard[static_cast<std::size_t>(i)]];
-          const Eigen::MatrixXd AAt = A_hard * A_hard.transpose();
-          const Eigen::VectorXd correction = -A_hard.transpose() * AAt.ldlt().solve(c_trial);
-          Eigen::VectorXd z_soc = z + d + correction;
-          clamp_into_bounds(ev, z_soc);
-          if (ev.evaluate(z_soc, false)) {
-            ++out.evaluations;
-            const double phi_soc = merit();
-            if (phi_soc <= phi0 + 1e-4 * std::min(slope, 0.0)) {
-              z_trial = z_soc;
-              accepted = true;
-              break;
+        if (alpha == 1.0 && !restoration) {
+          // Second-order correction against the Maratos effect (curved constraints: hand
+          // orientation, guided points, clearance): the same QP with the constraint values
+          // corrected to those at the trial point, c(z) + A d -> c(z + d), for the hard
+          // equalities and the inequalities alike (Fletcher's SOC; Nocedal & Wright §18.3).
+          for (int i = 0; i < n_hard; ++i)
+            b_soc_eq[i] = b_eq[i] - (ev.equality[hard[static_cast<std::size_t>(i)]] - c_hard[i] - A_hard.row(i).dot(d));
+          b_soc_in = b_in - (ev.inequality - inequality0 - ev.inequality_jacobian * d);
+          if (qp.solve(H, g, A_hard, b_soc_eq, ev.inequality_jacobian, b_soc_in, lo, hi, d_soc) == QpStatus::optimal) {
+            z_soc = z + d_soc;
+            clamp_into_bounds(ev, z_soc);
+            if (ev.evaluate(z_soc, false)) {
+              ++out.evaluations;
+              const double phi_soc = merit();
+              if (phi_soc <= phi0 + 1e-4 * std::min(slope, 0.0)) {
+                z_trial = z_soc;
+                accepted = true;
+                ++out.second_order_corrections;
+                break;
+              }
             }
           }
         }

@@ -17,8 +17,12 @@ struct OptimizerOutcome {
   bool wall_time_limit_hit = false;
   int iterations = 0;
   int evaluations = 0;
-  int restoration_steps = 0;  // elastic steps taken because a linearisation was infeasible
+  int restoration_steps = 0;
+  int second_order_corrections = 0;  // steps accepted after a second-order correction  // elastic steps taken because a linearisation was infeasible
   std::string note;
+  // Multipliers of the last QP (>= 0): which inequalities and bounds hold the solution back.
+  Eigen::VectorXd inequality_multipliers;
+  Eigen::VectorXd bound_multipliers;  // + lower, - upper
 };
 
 // Per-row tolerances in scaled units, from the solver settings.

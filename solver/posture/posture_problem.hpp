@@ -96,6 +96,9 @@ public:
   LinearizedWrench(const Eigen::Isometry3d& reference, const AppliedWrench& at_reference, const Matrix6d& stiffness)
       : reference_(reference), w0_(at_reference), stiffness_(stiffness) {}
   AppliedWrench wrench(const Eigen::Isometry3d& frame_pose, Matrix6d* jacobian) const override;
+  const Eigen::Isometry3d& reference() const { return reference_; }
+  const AppliedWrench& at_reference() const { return w0_; }
+  const Matrix6d& stiffness() const { return stiffness_; }
 
 private:
   Eigen::Isometry3d reference_;

@@ -179,6 +179,25 @@ void diagnose(PostureEvaluator& ev, Eigen::VectorXd z, PostureResult& result) {
     }
     return w;
   };
+  // Inequality groups that hold a least-violation solution back: a QP multiplier of at least
+  // 1e-3 of the largest one (joint limits included in the comparison, not in the list: a joint
+  // at its limit is what "beyond reach" means).
+  const auto blockers = [&](const detail::OptimizerOutcome& o) {
+    std::vector<std::pair<double, std::string>> found;
+    if (o.inequality_multipliers.size() != ev.inequalities()) return std::string();
+    double largest = o.bound_multipliers.size() > 0 ? o.bound_multipliers.cwiseAbs().maxCoeff() : 0.0;
+    if (o.inequality_multipliers.size() > 0) largest = std::max(largest, o.inequality_multipliers.maxCoeff());
+    for (const RowGroup& g : ev.inequality_groups()) {
+      const double lambda = o.inequality_multipliers.segment(g.first, g.count).maxCoeff();
+      if (lambda > 1e-3 * largest && lambda > 1e-12) found.emplace_back(lambda, g.name);
+    }
+    std::sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+    std::string text;
+    for (std::size_t i = 0; i < found.size() && i < 3; ++i) text += (i ? ", " : "") + found[i].second;
+    if (found.size() > 3) text += " and " + std::to_string(found.size() - 3) + " more";
+    return text;
+  };
+  std::string blocked_by;
   const auto target_shortfalls = [&](std::vector<Infeasibility>& out) {
     for (const RowGroup& g : ev.equality_groups()) {
       if (g.category != detail::RowCategory::target) continue;
@@ -190,7 +209,9 @@ void diagnose(PostureEvaluator& ev, Eigen::VectorXd z, PostureResult& result) {
       const std::string& label = P.targets[static_cast<std::size_t>(g.source)].label;
       std::ostringstream os;
       os.precision(3);
-      if (position)
+      if (position && !blocked_by.empty())
+        os << label << " target cannot be reached: " << format_metres(value) << " short, held back by " << blocked_by;
+      else if (position)
         os << label << " target is " << format_metres(value) << " beyond reach";
       else
         os << label << " target orientation cannot be reached: off by " << value << " rad";
@@ -199,8 +220,9 @@ void diagnose(PostureEvaluator& ev, Eigen::VectorXd z, PostureResult& result) {
   };
 
   Eigen::VectorXd z_kin = z;
-  detail::run_least_violation(ev, z_kin, weights_for(1.0, -1.0, 0.0), 1e-12);
+  const detail::OptimizerOutcome kin = detail::run_least_violation(ev, z_kin, weights_for(1.0, -1.0, 0.0), 1e-12);
   ev.evaluate(z_kin, false);
+  blocked_by = blockers(kin);
   std::vector<Infeasibility> reach;
   target_shortfalls(reach);
   if (!reach.empty()) {
@@ -215,6 +237,7 @@ void diagnose(PostureEvaluator& ev, Eigen::VectorXd z, PostureResult& result) {
         if (g.category != detail::RowCategory::target)
           for (int r = g.first; r < g.first + g.count; ++r) held = held && std::abs(ev.equality[r]) <= 1e3 * eq_tol[r];
       if (held) {
+        blocked_by = blockers(a);
         std::vector<Infeasibility> in_balance;
         target_shortfalls(in_balance);
         if (!in_balance.empty()) {
@@ -224,6 +247,7 @@ void diagnose(PostureEvaluator& ev, Eigen::VectorXd z, PostureResult& result) {
         }
       }
       ev.evaluate(z_kin, false);
+      blocked_by = blockers(kin);
     }
     result.infeasibility = reach;
     fill_result(ev, z_kin, result);
@@ -306,6 +330,7 @@ void diagnose(PostureEvaluator& ev, Eigen::VectorXd z, PostureResult& result) {
       result.infeasibility.push_back({r.name, r.value, os.str()});
     }
 }
+
 
 }  // namespace
 
