@@ -393,7 +393,70 @@ public:
     check_releases_in_procs();
   }
 
+  // A REPL line (docs/repl.md): statements or one expression, checked in the scope `context`
+  // describes over an already checked program. Returns the lets the line declares.
+  std::vector<const Symbol*> run_snippet(const ast::Script* script, const ast::Expr* expr, std::uint32_t file,
+                                         const SnippetContext& context) {
+    snippet_ = true;
+    module_ = context.module < p_.modules.size() ? context.module : p_.main_module;
+    current_file_ = file;
+    module_scopes_.assign(p_.modules.size(), nullptr);
+    for (std::size_t i = 0; i < p_.modules.size(); ++i) module_scopes_[i] = p_.modules[i].scope;
+    const Scope* module_scope = module_ < p_.modules.size() ? p_.modules[module_].scope : nullptr;
+    builtins_ = nullptr;
+    for (const Scope* s = module_scope; s != nullptr; s = s->parent)
+      if (s->parent == nullptr) builtins_ = const_cast<Scope*>(s);
+    if (builtins_ == nullptr) make_builtins();  // a program without modules: only the built-ins
+    // line (its own lets) -> session (earlier lines' lets) -> locals of the running body -> module.
+    Scope& locals = make_scope(module_scope ? module_scope : builtins_);
+    for (const Symbol* l : context.locals)
+      if (l != nullptr) locals.symbols[l->name] = l;  // later (inner) bindings shadow earlier ones
+    Scope& session = make_scope(&locals);
+    for (const auto& [name, sym] : context.session) session.symbols[name] = sym;
+    top_ = &make_scope(&session);
+    scope_ = top_;
+    in_body_ = true;       // everything of the module is visible (no "used before its declaration")
+    proc_ = nullptr;
+    grasp_unknown_ = true;  // who holds what is the run's business, not a static question here
+    collect_visible_manikins(module_scope);
+    if (expr != nullptr) {
+      ExprInfo info = check_expr(*expr);
+      if (info.type.kind == TypeKind::none) d_.error("no-value", expr->range, "this call has no value to show");
+    }
+    if (script != nullptr) {
+      for (const auto& st : script->statements) {
+        switch (st->kind) {
+          case ast::StmtKind::import_:
+          case ast::StmtKind::task:
+          case ast::StmtKind::proc:
+          case ast::StmtKind::declaration:
+            d_.error("misplaced-statement", st->range,
+                     std::string("a ") + statement_word(*st) +
+                         " cannot be added at the prompt (the running program's scene and procs are fixed); add it to the "
+                         "file and 'reload'");
+            continue;
+          default: check_statement(*st);
+        }
+      }
+    }
+    std::vector<const Symbol*> lets;
+    if (script != nullptr)
+      for (const auto& st : script->statements)
+        if (st->kind == ast::StmtKind::let)
+          if (const Symbol* s = p_.symbol_of(st.get())) lets.push_back(s);
+    return lets;
+  }
+
 private:
+  static const char* statement_word(const ast::Stmt& st) {
+    switch (st.kind) {
+      case ast::StmtKind::import_: return "import";
+      case ast::StmtKind::task: return "task";
+      case ast::StmtKind::proc: return "proc";
+      default: return "declaration";
+    }
+  }
+
   // ----- symbols and scopes ------------------------------------------------------------------
 
   Symbol& make_symbol(std::string name, SymbolKind kind, Type type, SourceRange range) {
@@ -507,17 +570,7 @@ private:
     // Hoist declarations, procs and tasks.
     for (const auto& st : statements) hoist(*st);
     // Manikins visible here (for unqualified hands).
-    visible_manikins_.clear();
-    for (const Scope* s = top_; s != nullptr && s != builtins_; s = s->parent)
-      for (const auto& [name, sym] : s->symbols)
-        if (sym->type.kind == TypeKind::manikin && sym->kind == SymbolKind::declaration)
-          if (std::find(visible_manikins_.begin(), visible_manikins_.end(), sym) == visible_manikins_.end())
-            visible_manikins_.push_back(sym);
-    // In declaration order (imported modules first).
-    std::sort(visible_manikins_.begin(), visible_manikins_.end(), [](const Symbol* a, const Symbol* b) {
-      if (a->module != b->module) return a->module < b->module;
-      return a->range.begin < b->range.begin;
-    });
+    collect_visible_manikins(top_);
 
     // Lets not reached yet, for "used before its declaration".
     pending_lets_.clear();
@@ -538,6 +591,21 @@ private:
       if (const auto* proc = st->as<ast::Proc>()) check_proc(*proc);
       if (const auto* task = st->as<ast::Task>()) check_task(*task);
     }
+  }
+
+  // The manikins declared in `from` and its parents (for unqualified hands), in declaration order
+  // (imported modules first).
+  void collect_visible_manikins(const Scope* from) {
+    visible_manikins_.clear();
+    for (const Scope* s = from; s != nullptr && s != builtins_; s = s->parent)
+      for (const auto& [name, sym] : s->symbols)
+        if (sym->type.kind == TypeKind::manikin && sym->kind == SymbolKind::declaration)
+          if (std::find(visible_manikins_.begin(), visible_manikins_.end(), sym) == visible_manikins_.end())
+            visible_manikins_.push_back(sym);
+    std::sort(visible_manikins_.begin(), visible_manikins_.end(), [](const Symbol* a, const Symbol* b) {
+      if (a->module != b->module) return a->module < b->module;
+      return a->range.begin < b->range.begin;
+    });
   }
 
   const ast::Import* find_import_stmt(const Module& module, std::size_t target) const {
@@ -724,15 +792,19 @@ private:
     Symbol& s = make_symbol(let.name.name, SymbolKind::let, info.type, let.name.range);
     s.stmt = &let;
     s.assignable = true;
-    if (!assigned_.count(let.name.name)) s.constant = info.constant;
+    // At the prompt any later line may assign it: never a constant there.
+    if (!assigned_.count(let.name.name) && !snippet_) s.constant = info.constant;
     p_.bindings[&let] = &s;
-    declare(*scope_, s, scope_ == top_);
+    declare(*scope_, s, scope_ == top_ && !snippet_);
   }
 
   void check_assign(const ast::Assign& a) {
     ExprInfo value = a.value ? check_expr(*a.value) : ExprInfo{};
     const Symbol* target = lookup(a.target.name, a.target.range, /*report=*/true);
     if (target == nullptr) return;
+    // At the prompt the target may be a let of an earlier line, which no name lookup of the run
+    // finds: the interpreter takes the checker's symbol.
+    if (snippet_) p_.bindings[&a] = target;
     if (target->kind != SymbolKind::let) {
       std::string what = target->kind == SymbolKind::parameter       ? "the parameter "
                          : target->kind == SymbolKind::loop_variable ? "the loop variable "
@@ -2749,6 +2821,7 @@ private:
   Scope* top_ = nullptr;
   Scope* scope_ = nullptr;
   bool in_body_ = false;
+  bool snippet_ = false;  // checking a REPL line (run_snippet)
   const Symbol* proc_ = nullptr;
   const Symbol* current_decl_ = nullptr;
   std::set<std::string, std::less<>> assigned_;
@@ -2781,6 +2854,13 @@ void check_program(CheckedProgram& program, DiagnosticEngine& diagnostics, const
                    const FrontendOptions& options) {
   Checker checker(program, diagnostics, sources, options);
   checker.run();
+}
+
+std::vector<const Symbol*> check_snippet(CheckedProgram& program, DiagnosticEngine& diagnostics, const SourceManager& sources,
+                                        const FrontendOptions& options, const ast::Script* script, const ast::Expr* expression,
+                                        std::uint32_t file, const SnippetContext& context) {
+  Checker checker(program, diagnostics, sources, options);
+  return checker.run_snippet(script, expression, file, context);
 }
 
 }  // namespace marionette::lang

@@ -22,6 +22,18 @@ namespace marionette::lang {
 void check_program(CheckedProgram& program, DiagnosticEngine& diagnostics, const SourceManager& sources,
                    const FrontendOptions& options);
 
+// A REPL line (lang/frontend.hpp check_snippet_source does the parsing): `script`'s statements or
+// one `expression` (either may be null), checked in the scope `context` describes — the line's own
+// lets, then the session's earlier lets, then the running body's locals, then the top level of
+// `context.module` — over `program`, which must already be checked. Symbols and expression info
+// are added to `program`; diagnostics point into `file`. Imports, tasks, procs and scene
+// declarations are refused ("misplaced-statement"); lets are never constants (a later line may
+// assign them); `release` is not checked against earlier grasps (the run knows who holds what).
+// Returns the lets the line declares, in order. Never throws.
+std::vector<const Symbol*> check_snippet(CheckedProgram& program, DiagnosticEngine& diagnostics, const SourceManager& sources,
+                                        const FrontendOptions& options, const ast::Script* script, const ast::Expr* expression,
+                                        std::uint32_t file, const SnippetContext& context);
+
 // The closest candidate to a misspelt `name` (adjacent transpositions count 1, unlike
 // closest_match), or an empty string.
 std::string suggest_name(const std::string& name, const std::vector<std::string>& candidates);

@@ -4,6 +4,7 @@
 
 #include "lang/checker.hpp"
 #include "lang/modules.hpp"
+#include "lang/parser.hpp"
 
 namespace marionette::lang {
 
@@ -54,6 +55,56 @@ CheckedProgram check_source(SourceManager& sources, DiagnosticEngine& diagnostic
   const std::string disk_path = name;
   const std::uint32_t file = sources.add(std::move(name), std::move(text));
   return check_loaded(sources, diagnostics, file, disk_path, options);
+}
+
+namespace {
+
+// The symbol a name means in `context` (the order check_snippet resolves names in).
+const Symbol* snippet_lookup(const CheckedProgram& program, const SnippetContext& context, std::string_view name) {
+  if (auto it = context.session.find(name); it != context.session.end()) return it->second;
+  for (auto it = context.locals.rbegin(); it != context.locals.rend(); ++it)
+    if (*it != nullptr && (*it)->name == name) return *it;
+  if (context.module < program.modules.size() && program.modules[context.module].scope != nullptr)
+    return program.modules[context.module].scope->find(name);
+  return nullptr;
+}
+
+}  // namespace
+
+Snippet check_snippet_source(CheckedProgram& program, SourceManager& sources, DiagnosticEngine& diagnostics, std::string name,
+                             std::string text, const SnippetContext& context, const FrontendOptions& options) {
+  Snippet snippet;
+  snippet.file = sources.add(std::move(name), std::move(text));
+  const SourceFile& file = sources.file(snippet.file);
+  const std::size_t errors_before = diagnostics.error_count();
+  // An expression? Tried on a scratch engine: a line that is not one is parsed again as
+  // statements from the same text, so every diagnostic keeps the line's own positions.
+  {
+    DiagnosticEngine scratch(sources);
+    ast::ExprPtr e = parse_expression(file, scratch);
+    bool statement = e == nullptr || scratch.has_errors();
+    if (!statement) {
+      if (const auto* call = e->as<ast::Call>())
+        if (const auto* callee = call->callee ? call->callee->as<ast::Name>() : nullptr)
+          if (const Symbol* s = snippet_lookup(program, context, callee->id.name); s && s->kind == SymbolKind::proc)
+            statement = true;  // `route(hose)`: a proc call is a statement
+    }
+    if (!statement) snippet.expression = std::move(e);
+  }
+  if (!snippet.expression) {
+    snippet.script = parse_snippet(file, diagnostics);
+    if (diagnostics.error_count() > errors_before) return snippet;
+  }
+  try {
+    snippet.lets = check_snippet(program, diagnostics, sources, options, snippet.script.get(), snippet.expression.get(),
+                                 snippet.file, context);
+  } catch (...) {
+    diagnostics.error("internal", {snippet.file, 0, static_cast<std::uint32_t>(file.text().size())},
+                      "internal error while checking the line");
+    return snippet;
+  }
+  snippet.ok = diagnostics.error_count() == errors_before;
+  return snippet;
 }
 
 }  // namespace marionette::lang

@@ -145,6 +145,31 @@ struct CheckedProgram {
   const Symbol* global(std::string_view name) const;
 };
 
+// The scope a REPL line is checked in (see check_snippet_source).
+struct SnippetContext {
+  std::uint32_t module = 0;             // whose top level the line sees (the running body's module)
+  std::vector<const Symbol*> locals;    // the running body's visible locals, outermost first
+  std::map<std::string, const Symbol*, std::less<>> session;  // lets of earlier lines, by name
+};
+
+// One checked REPL line. Exactly one of `script` / `expression` is set when the line parsed.
+struct Snippet {
+  std::uint32_t file = 0;                // SourceManager id of the line (diagnostics point here)
+  std::unique_ptr<ast::Script> script;   // statements: let, assign, print, expect, instructions, calls, ...
+  ast::ExprPtr expression;               // a bare expression, to be evaluated and shown
+  std::vector<const Symbol*> lets;       // the lets it declares (for SnippetContext::session)
+  bool ok = false;                       // parsed and checked without errors
+};
+
+// Adds `text` to `sources` as file `name` (e.g. "<repl>:3"), parses it — as one expression when it
+// is one (a call of a proc is a statement), otherwise as statements with instructions allowed —
+// and checks it against `program` in `context` (lang/checker.hpp check_snippet). The Snippet owns
+// the syntax tree, which `program`'s tables now point into: keep it alive as long as `program`.
+// Diagnostics go to `diagnostics` with the line's own positions. Never throws.
+Snippet check_snippet_source(CheckedProgram& program, SourceManager& sources, DiagnosticEngine& diagnostics,
+                             std::string name, std::string text, const SnippetContext& context,
+                             const FrontendOptions& options);
+
 // Loads, parses, resolves imports and checks; diagnostics go to `diagnostics`. Never throws.
 CheckedProgram check_file(SourceManager& sources, DiagnosticEngine& diagnostics, const std::string& path,
                           const FrontendOptions& options);

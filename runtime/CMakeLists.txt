@@ -5,6 +5,10 @@ add_library(marionette_runtime STATIC ${MARIONETTE_RUNTIME_SOURCES})
 target_include_directories(marionette_runtime PUBLIC ${MARIONETTE_SOURCE_ROOT})
 target_link_libraries(marionette_runtime PUBLIC marionette_lang marionette_coupling nlohmann_json::nlohmann_json CLI11::CLI11)
 target_compile_definitions(marionette_runtime PUBLIC MARIONETTE_HAVE_COUPLING)
+# libedit (BSD licence) for the REPL's line editing and history (runtime/repl_main.cpp).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBEDIT REQUIRED IMPORTED_TARGET libedit)
+target_link_libraries(marionette_runtime PRIVATE PkgConfig::LIBEDIT)
 target_compile_definitions(marionette_runtime PUBLIC MARIONETTE_STDLIB_DIR="${MARIONETTE_SOURCE_ROOT}/stdlib")
 
 add_executable(marionette ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)

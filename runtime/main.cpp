@@ -1,4 +1,4 @@
-// marionette command-line entry point: `check` and `fmt` (the front end), `run` (the runtime), `test` (the script test runner). Exit codes: 0 ok, 1 `fmt --check` found unformatted
+// marionette command-line entry point: `check` and `fmt` (the front end), `run` (the runtime), `repl` (interactive stepping), `test` (the script test runner). Exit codes: 0 ok, 1 `fmt --check` found unformatted
 // files, 2 usage error or unreadable file, 65 diagnostics, 70 runtime failure.
 #include <CLI/CLI.hpp>
 #include <iostream>
@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "lang/commands.hpp"
+#include "runtime/repl.hpp"
 #include "runtime/run_command.hpp"
 #include "runtime/test_runner.hpp"
 
@@ -51,6 +52,12 @@ int main(int argc, char** argv) {
   run_app->add_option("--stdlib", run.stdlib_dir,
                       "Directory of the standard modules (default: $MARIONETTE_STDLIB or the built-in one)");
 
+  marionette::runtime::ReplOptions repl;
+  CLI::App* repl_app = app.add_subcommand("repl", "Step through a script interactively: step, next, break, undo, show, where, reload (docs/repl.md)");
+  repl_app->add_option("file", repl.file, "Script file (.task) to load");
+  repl_app->add_option("--stdlib", repl.stdlib_dir,
+                       "Directory of the standard modules (default: $MARIONETTE_STDLIB or the built-in one)");
+
   marionette::runtime::TestOptions test;
   CLI::App* test_app = app.add_subcommand("test", "Run scripts as regression tests: expects, expected errors, golden results (docs/testing.md)");
   test_app->add_option("paths", test.paths, "Script files or directories, searched recursively for .task files (default: .)");
@@ -77,6 +84,7 @@ int main(int argc, char** argv) {
   }
   if (fmt_app->parsed()) return lang::run_format(format, std::cout, std::cerr);
   if (run_app->parsed()) return marionette::runtime::run_command(run);
+  if (repl_app->parsed()) return marionette::runtime::repl_command(repl);
   if (test_app->parsed()) return marionette::runtime::test_command(test);
   return lang::kExitUsage;
 }

@@ -6,6 +6,21 @@ namespace marionette::runtime {
 
 namespace ast = lang::ast;
 
+bool is_instruction(const ast::Stmt& s) {
+  switch (s.kind) {
+    case ast::StmtKind::grasp:
+    case ast::StmtKind::release:
+    case ast::StmtKind::move:
+    case ast::StmtKind::support:
+    case ast::StmtKind::snap:
+    case ast::StmtKind::look:
+    case ast::StmtKind::wait:
+    case ast::StmtKind::feedback:
+    case ast::StmtKind::feet: return true;
+    default: return false;
+  }
+}
+
 Snapshot::Snapshot(const Snapshot& other) : state_(other.state_), executor_(other.executor_ ? other.executor_->clone() : nullptr) {}
 
 Snapshot& Snapshot::operator=(const Snapshot& other) {
@@ -91,7 +106,9 @@ void Sequencer::notify(std::size_t outputs_before, std::size_t expectations_befo
 
 StepEvent Sequencer::advance() {
   using K = StepEvent::Kind;
-  if (state_.finished) return {state_.error ? K::failed : K::finished};
+  // (A finished run still runs what a REPL line added after it: an operation or a pushed body.)
+  if (state_.finished && (state_.error || (!state_.current_operation && state_.cursors.empty())))
+    return {state_.error ? K::failed : K::finished};
   const std::size_t outputs = state_.output.size(), expectations = state_.expectations.size();
   try {
     state_.started = true;
@@ -157,35 +174,68 @@ StepEvent Sequencer::advance() {
     return ev;
   } catch (const RuntimeException& e) {
     notify(outputs, expectations);
-    state_.error = e.error();
-    state_.finished = true;
-    if (state_.current_operation) {
-      OperationRecord& rec = state_.operations[*state_.current_operation];
-      if (rec.status == OperationStatus::running) {
-        rec.status = OperationStatus::failed;
-        if (rec.message.empty()) rec.message = e.error().message;
-      }
-      state_.current_operation.reset();
-    }
-    return {K::failed, e.error().range};
+    return record_failure(e.error());
   } catch (const std::exception& e) {
     // A bug (of the runtime or the executor), not a script error: still a runtime error with a
     // location, never a crash of the whole program.
     notify(outputs, expectations);
-    RuntimeError err;
-    err.message = std::string("internal error: ") + e.what();
-    err.range = state_.current_operation ? state_.operations[*state_.current_operation].operation.range : last_range_;
-    err.stack = interpreter_.call_stack(state_);
-    state_.error = err;
-    state_.finished = true;
-    if (state_.current_operation) {
-      state_.operations[*state_.current_operation].status = OperationStatus::failed;
-      state_.operations[*state_.current_operation].message = err.message;
-      state_.current_operation.reset();
-    }
-    return {K::failed, err.range};
+    return record_internal_failure(e, last_range_);
   }
 }
+
+StepEvent Sequencer::record_failure(const RuntimeError& error) {
+  state_.error = error;
+  state_.finished = true;
+  if (state_.current_operation) {
+    OperationRecord& rec = state_.operations[*state_.current_operation];
+    if (rec.status == OperationStatus::running) {
+      rec.status = OperationStatus::failed;
+      if (rec.message.empty()) rec.message = error.message;
+    }
+    state_.current_operation.reset();
+  }
+  return {StepEvent::Kind::failed, error.range};
+}
+
+StepEvent Sequencer::record_internal_failure(const std::exception& e, lang::SourceRange where) {
+  RuntimeError err;
+  err.message = std::string("internal error: ") + e.what();
+  err.range = state_.current_operation ? state_.operations[*state_.current_operation].operation.range : where;
+  err.stack = interpreter_.call_stack(state_);
+  state_.error = err;
+  state_.finished = true;
+  if (state_.current_operation) {
+    state_.operations[*state_.current_operation].status = OperationStatus::failed;
+    state_.operations[*state_.current_operation].message = err.message;
+    state_.current_operation.reset();
+  }
+  return {StepEvent::Kind::failed, err.range};
+}
+
+StepEvent Sequencer::execute_extra(const ast::Stmt& statement) {
+  using K = StepEvent::Kind;
+  const bool simple = statement.kind == ast::StmtKind::let || statement.kind == ast::StmtKind::assign ||
+                      statement.kind == ast::StmtKind::print || statement.kind == ast::StmtKind::expect;
+  // Refused, with nothing changed and no error recorded: a run that stopped with an error, or
+  // (except simple statements) an operation still running.
+  if (state_.error || (state_.current_operation && !simple)) return {K::failed, statement.range};
+  const std::size_t outputs = state_.output.size(), expectations = state_.expectations.size();
+  try {
+    last_range_ = statement.range;
+    // A let at the prompt binds a global: it outlives the block that happens to be running.
+    StepEvent ev = execute(statement, statement.kind == ast::StmtKind::let);
+    notify(outputs, expectations);
+    return ev;
+  } catch (const RuntimeException& e) {
+    notify(outputs, expectations);
+    return record_failure(e.error());
+  } catch (const std::exception& e) {
+    notify(outputs, expectations);
+    return record_internal_failure(e, statement.range);
+  }
+}
+
+Value Sequencer::evaluate(const ast::Expr& expression) { return interpreter_.evaluate(expression, state_); }
 
 StepEvent Sequencer::execute(const ast::Stmt& s, bool module_level) {
   using K = StepEvent::Kind;
@@ -238,15 +288,9 @@ StepEvent Sequencer::execute(const ast::Stmt& s, bool module_level) {
       push_statements(body.statements, false, true);
       return {K::internal, s.range};
     }
-    case ast::StmtKind::grasp:
-    case ast::StmtKind::release:
-    case ast::StmtKind::move:
-    case ast::StmtKind::support:
-    case ast::StmtKind::snap:
-    case ast::StmtKind::look:
-    case ast::StmtKind::wait:
-    case ast::StmtKind::feedback:
-    case ast::StmtKind::feet: return begin_operation(s);
+    default:
+      if (is_instruction(s)) return begin_operation(s);
+      break;
   }
   return {K::internal, s.range};
 }

@@ -46,6 +46,9 @@ struct StepEvent {
       : kind(k), range(r), operation(op), frame(fr) {}
 };
 
+// Whether a statement is an instruction (grasp, release, move, ..., feet): one operation.
+bool is_instruction(const lang::ast::Stmt& statement);
+
 // A complete copy of a run's state, executor included. Copyable.
 class Snapshot {
 public:
@@ -84,6 +87,22 @@ public:
   // One micro-step (what step() repeats).
   StepEvent advance();
 
+  // A statement that is not part of the program (a REPL line, checked with
+  // lang::check_snippet_source against this run's program) executed at the current point: a let,
+  // assign, print or expect completes at once (a `let` binds a global of the session); an
+  // instruction begins its operation, whose frames the following advance()/step() calls compute;
+  // `for`, `if` and a proc call push their body, which the following advances run before the
+  // program continues (their statements are not counted as the program's). Errors are recorded like
+  // the program's own (failed(), error()); a REPL restores a snapshot afterwards. Refused (returns
+  // `failed` with nothing changed and error() unset) after a runtime error, and while an operation
+  // runs unless the statement is a let, assign, print or expect.
+  StepEvent execute_extra(const lang::ast::Stmt& statement);
+  // Evaluates an expression (of a REPL line) against the current state. Throws RuntimeException.
+  Value evaluate(const lang::ast::Expr& expression);
+  // Depth of the continuation stack (a REPL runs until it returns to a depth).
+  std::size_t depth() const { return state_.cursors.size(); }
+  bool operation_running() const { return state_.current_operation.has_value(); }
+
   bool finished() const { return state_.finished; }
   bool failed() const { return state_.error.has_value(); }
   const std::optional<RuntimeError>& error() const { return state_.error; }
@@ -100,6 +119,8 @@ public:
 
 private:
   StepEvent execute(const lang::ast::Stmt& statement, bool module_level);
+  StepEvent record_failure(const RuntimeError& error);
+  StepEvent record_internal_failure(const std::exception& error, lang::SourceRange where);
   StepEvent begin_operation(const lang::ast::Stmt& instruction);
   StepEvent continue_operation();
   void complete_operation();

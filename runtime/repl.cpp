@@ -1,0 +1,804 @@
+#include "runtime/repl.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <iostream>
+#include <sstream>
+
+#include "lang/checker.hpp"
+#include "lang/commands.hpp"
+#include "runtime/error.hpp"
+#include "runtime/run_command.hpp"
+
+#ifndef MARIONETTE_STDLIB_DIR
+#define MARIONETTE_STDLIB_DIR "stdlib"
+#endif
+
+namespace marionette::runtime {
+
+namespace ast = lang::ast;
+
+namespace {
+
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r\n");
+  if (b == std::string::npos) return "";
+  const auto e = s.find_last_not_of(" \t\r\n");
+  return s.substr(b, e - b + 1);
+}
+
+// "word rest": the first word and the trimmed rest.
+std::pair<std::string, std::string> split_word(const std::string& s) {
+  const auto sp = s.find_first_of(" \t");
+  if (sp == std::string::npos) return {s, ""};
+  return {s.substr(0, sp), trim(s.substr(sp))};
+}
+
+std::string vec_text(const Vec3& v, const char* unit) {
+  std::string s(1, '(');
+  for (int i = 0; i < 3; ++i) {
+    if (i > 0) s.append(", ");
+    s.append(format_real(v[static_cast<std::size_t>(i)]));
+  }
+  s.append(") ");
+  s.append(unit);
+  return s;
+}
+
+std::string base_name(const std::string& path) {
+  const auto slash = path.find_last_of('/');
+  return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+const char* kHelp =
+    "Commands (anything else is language input: an expression is evaluated and shown; let, assign,\n"
+    "print, expect, instructions, for, if and proc calls run at once; '= EXPR' forces an expression):\n"
+    "  step               run to the end of the next instruction (into procs)\n"
+    "  step frame         compute one motion frame (starting the next instruction if none runs)\n"
+    "  next               run the next statement of this body to completion (procs, loops, instructions)\n"
+    "  continue           run to the next breakpoint, the end or an error\n"
+    "  break [LINE]       set a breakpoint on a line of the loaded file (no LINE: list them)\n"
+    "  delete [LINE]      delete a breakpoint (no LINE: all)\n"
+    "  undo               back to the state before the last step, next, continue or typed line\n"
+    "  show pose|torques|loads|forces|contacts|comfort|clip NAME|cable NAME\n"
+    "                     values of the last frame\n"
+    "  where              the current statement with its source and the call stack\n"
+    "  reload             re-read the file and replay to the same instruction and frame\n"
+    "  load FILE          load another script\n"
+    "  help, quit\n";
+
+}  // namespace
+
+Repl::Repl(ReplOptions options)
+    : options_(std::move(options)),
+      out_(options_.out ? *options_.out : std::cout),
+      err_(options_.err ? *options_.err : std::cerr) {
+  frontend_.stdlib_dir = options_.stdlib_dir.empty() ? lang::resolve_stdlib_dir(MARIONETTE_STDLIB_DIR) : options_.stdlib_dir;
+}
+
+Repl::~Repl() {
+  // The sequencer refers to the program and the executor; the program's tables to the snippets.
+  seq_.reset();
+  history_.clear();
+  before_instruction_.reset();
+  program_.reset();
+  snippets_.clear();
+}
+
+// ----- loading ---------------------------------------------------------------------------------
+
+bool Repl::load(const std::string& path) {
+  lang::DiagnosticEngine diagnostics(sources_);
+  auto program = std::make_unique<lang::CheckedProgram>(lang::check_file(sources_, diagnostics, path, frontend_));
+  if (!diagnostics.diagnostics().empty()) err_ << diagnostics.render_all_text();
+  if (!program->loaded) return false;
+  if (diagnostics.has_errors()) {
+    err_ << path << ": " << lang::diagnostic_summary(diagnostics.error_count(), diagnostics.diagnostics().size() - diagnostics.error_count())
+         << (program_ ? "; the previous program stays loaded\n" : "\n");
+    return false;
+  }
+  file_ = path;
+  install(std::move(program));
+  out_ << "loaded " << path << " (" << program_->tasks.size() << (program_->tasks.size() == 1 ? " task" : " tasks") << ")\n";
+  report_stop(settle());
+  return true;
+}
+
+void Repl::install(std::unique_ptr<lang::CheckedProgram> program) {
+  // The old run first: the sequencer and the snapshots refer to the old program, whose tables
+  // point into the old snippets.
+  seq_.reset();
+  history_.clear();
+  before_instruction_.reset();
+  session_.clear();
+  program_ = std::move(program);
+  snippets_.clear();
+  main_file_ = program_->main() ? program_->main()->file : 0;
+  start_run();
+}
+
+void Repl::start_run() {
+  if (options_.executor) {
+    // A given executor is reused: each new run starts it from its state at the first load.
+    executor_ = options_.executor;
+    if (!executor_start_) executor_start_ = executor_->snapshot();
+    else executor_->restore(*executor_start_);
+  } else {
+    owned_executor_.reset();
+    owned_executor_ = make_default_executor(frontend_.stdlib_dir);
+    executor_ = owned_executor_.get();
+  }
+  SequencerOptions so;
+  so.on_print = [this](const OutputLine& line) { out_ << line.text << "\n"; };
+  so.on_expectation = [this](const ExpectationRecord& e) {
+    if (!e.passed) err_ << render_expect_failure(sources_, e.range, e.message, e.stack);
+  };
+  so.on_operation_done = [this](const OperationRecord& r) { print_operation_done(r); };
+  seq_ = std::make_unique<Sequencer>(*program_, sources_, *executor_, so);
+}
+
+// ----- the input line ----------------------------------------------------------------------------
+
+bool Repl::handle(const std::string& raw) {
+  const std::string line = trim(raw);
+  if (line.empty() || line[0] == '#') return true;
+  auto [word, arg] = split_word(line);
+  try {
+    if (word == "quit" || word == "exit") return false;
+    if (word == "help") {
+      cmd_help();
+    } else if (word == "load") {
+      if (arg.empty()) err_ << "usage: load FILE\n";
+      else load(arg);
+    } else if (!program_) {
+      err_ << "no program is loaded: 'load FILE' first (commands and language input need one)\n";
+    } else if (word == "step") {
+      cmd_step(arg);
+    } else if (word == "next" && arg.empty()) {
+      cmd_next();
+    } else if (word == "continue" && arg.empty()) {
+      cmd_continue();
+    } else if (word == "break") {
+      cmd_break(arg);
+    } else if (word == "delete") {
+      cmd_delete(arg);
+    } else if (word == "undo" && arg.empty()) {
+      cmd_undo();
+    } else if (word == "show") {
+      cmd_show(arg);
+    } else if (word == "where" && arg.empty()) {
+      cmd_where();
+    } else if (word == "reload" && arg.empty()) {
+      cmd_reload();
+    } else if (line[0] == '=') {
+      // `= EXPR`: the '=' becomes a blank, so columns stay those of the typed line.
+      std::string text = raw;
+      text[text.find('=')] = ' ';
+      cmd_input(text);
+    } else {
+      cmd_input(raw);
+    }
+  } catch (const std::exception& e) {
+    err_ << "internal error: " << e.what() << "\n";
+  }
+  return true;
+}
+
+void Repl::cmd_help() { out_ << kHelp; }
+
+bool Repl::require_run() {
+  if (seq_->failed()) {
+    err_ << "the run stopped with an error; 'undo' goes back to before it, 'reload' starts again\n";
+    return false;
+  }
+  if (seq_->finished() && !seq_->operation_running()) {
+    out_ << "the run has finished ('undo' to go back, 'reload' to start again)\n";
+    return false;
+  }
+  return true;
+}
+
+// ----- stepping ----------------------------------------------------------------------------------
+
+void Repl::push_undo(std::string what) { history_.push_back({seq_->snapshot(), session_, std::move(what)}); }
+
+Repl::Stop Repl::advance_checked() {
+  if (options_.interrupt && options_.interrupt->exchange(false)) return Stop::interrupted;
+  if (!seq_->operation_running())
+    if (const ast::Stmt* next = seq_->next_statement(); next && is_instruction(*next)) before_instruction_ = seq_->snapshot();
+  last_event_ = seq_->advance();
+  if (last_event_.kind == StepEvent::Kind::failed) return Stop::failed;
+  if (last_event_.kind == StepEvent::Kind::finished) return Stop::finished;
+  return Stop::done;
+}
+
+template <class Done>
+Repl::Stop Repl::drive(Done done, bool breakpoints) {
+  for (;;) {
+    const Stop s = advance_checked();
+    if (s != Stop::done) return s;
+    if (done(last_event_)) return Stop::done;
+    if (breakpoints && at_breakpoint()) return Stop::breakpoint;
+  }
+}
+
+Repl::Stop Repl::settle() {
+  for (;;) {
+    if (seq_->finished() && !seq_->operation_running()) return seq_->failed() ? Stop::failed : Stop::finished;
+    if (seq_->operation_running()) return Stop::done;
+    const RunState& st = seq_->state();
+    const bool in_stdlib = !st.activations.empty() && st.activations.back().module < program_->modules.size() &&
+                           program_->modules[st.activations.back().module].stdlib;
+    const ast::Stmt* next = seq_->next_statement();
+    // Imports, procs and tasks at a top level do nothing when they are reached: not a stop.
+    const bool inert = next && (next->kind == ast::StmtKind::import_ || next->kind == ast::StmtKind::proc ||
+                                next->kind == ast::StmtKind::task);
+    if (next != nullptr && !in_stdlib && !inert) return Stop::done;
+    const Stop s = advance_checked();
+    if (s != Stop::done) return s;
+  }
+}
+
+bool Repl::at_breakpoint() const {
+  if (breakpoints_.empty() || seq_->operation_running()) return false;
+  const ast::Stmt* next = seq_->next_statement();
+  if (next == nullptr || next->range.file != main_file_) return false;
+  return breakpoints_.count(sources_.file(main_file_).line_column(next->range.begin).line) > 0;
+}
+
+void Repl::report_stop(Stop stop) {
+  switch (stop) {
+    case Stop::done: break;
+    case Stop::breakpoint: out_ << "breakpoint at " << position_text() << "\n"; break;
+    case Stop::finished: out_ << "the run has finished: " << seq_->state().operations.size() << " operations, "
+                              << seq_->state().frames.size() << " frames\n"; break;
+    case Stop::failed:
+      if (seq_->error()) err_ << render_runtime_error(sources_, *seq_->error());
+      err_ << "the run stopped; 'undo' goes back to before the command, 'show' and 'where' inspect the failed state\n";
+      break;
+    case Stop::interrupted:
+      if (before_instruction_ && seq_->operation_running()) {
+        seq_->restore(*before_instruction_);
+        out_ << "interrupted; back to the state before the running instruction, at " << position_text() << "\n";
+      } else {
+        out_ << "interrupted at " << position_text() << "\n";
+      }
+      break;
+  }
+  before_instruction_.reset();
+}
+
+void Repl::cmd_step(const std::string& arg) {
+  if (arg != "" && arg != "frame") {
+    err_ << "usage: step | step frame\n";
+    return;
+  }
+  if (!require_run()) return;
+  push_undo(arg.empty() ? "step" : "step frame");
+  Stop s;
+  if (arg == "frame") {
+    s = drive([](const StepEvent& ev) { return ev.kind == StepEvent::Kind::frame; }, false);
+    if (s == Stop::done) {
+      if (!seq_->state().frames.empty()) out_ << frame_line(seq_->state().frames.size() - 1) << "\n";
+      if (!seq_->operation_running()) s = settle();
+    }
+  } else {
+    s = drive(
+        [](const StepEvent& ev) {
+          return ev.kind == StepEvent::Kind::operation_done || (ev.kind == StepEvent::Kind::frame && ev.completes_operation);
+        },
+        false);
+    if (s == Stop::done) s = settle();
+  }
+  report_stop(s);
+}
+
+void Repl::cmd_next() {
+  if (!require_run()) return;
+  push_undo("next");
+  const std::size_t depth = seq_->depth();
+  Stop s = drive([&](const StepEvent&) { return seq_->depth() <= depth && !seq_->operation_running(); }, true);
+  if (s == Stop::done) s = settle();
+  report_stop(s);
+}
+
+void Repl::cmd_continue() {
+  if (!require_run()) return;
+  push_undo("continue");
+  Stop s = drive([](const StepEvent&) { return false; }, true);
+  if (s == Stop::breakpoint) s = at_breakpoint() ? Stop::breakpoint : settle();
+  report_stop(s);
+}
+
+std::vector<std::uint32_t> Repl::statement_lines() const {
+  std::vector<std::uint32_t> lines;
+  const lang::Module* main = program_->main();
+  if (!main || !main->script) return lines;
+  const lang::SourceFile& f = sources_.file(main->file);
+  std::function<void(const std::vector<ast::StmtPtr>&)> walk = [&](const std::vector<ast::StmtPtr>& statements) {
+    for (const auto& st : statements) {
+      if (st->kind != ast::StmtKind::task && st->kind != ast::StmtKind::proc && st->kind != ast::StmtKind::import_)
+        lines.push_back(f.line_column(st->range.begin).line);
+      if (const auto* t = st->as<ast::Task>()) walk(t->body.statements);
+      if (const auto* p = st->as<ast::Proc>()) walk(p->body.statements);
+      if (const auto* l = st->as<ast::For>()) walk(l->body.statements);
+      if (const auto* i = st->as<ast::If>()) {
+        for (const auto& b : i->branches) walk(b.body.statements);
+        if (i->else_block) walk(i->else_block->statements);
+      }
+    }
+  };
+  walk(main->script->statements);
+  std::sort(lines.begin(), lines.end());
+  lines.erase(std::unique(lines.begin(), lines.end()), lines.end());
+  return lines;
+}
+
+void Repl::cmd_break(const std::string& arg) {
+  if (arg.empty()) {
+    if (breakpoints_.empty()) out_ << "no breakpoints\n";
+    for (std::uint32_t l : breakpoints_)
+      out_ << "breakpoint " << base_name(file_) << ":" << l << "  " << trim(std::string(sources_.file(main_file_).line_text(l))) << "\n";
+    return;
+  }
+  char* end = nullptr;
+  const long line = std::strtol(arg.c_str(), &end, 10);
+  if (end == arg.c_str() || *end != '\0' || line < 1) {
+    err_ << "break: expected a line number of " << file_ << ", found '" << arg << "'\n";
+    return;
+  }
+  const auto lines = statement_lines();
+  if (!std::binary_search(lines.begin(), lines.end(), static_cast<std::uint32_t>(line))) {
+    // The next line that has a statement.
+    auto it = std::lower_bound(lines.begin(), lines.end(), static_cast<std::uint32_t>(line));
+    err_ << "break: no statement starts on line " << line << " of " << file_;
+    if (it != lines.end()) err_ << " (the next one is on line " << *it << ")";
+    err_ << "\n";
+    return;
+  }
+  breakpoints_.insert(static_cast<std::uint32_t>(line));
+  out_ << "breakpoint " << base_name(file_) << ":" << line << "  " << trim(std::string(sources_.file(main_file_).line_text(static_cast<std::uint32_t>(line))))
+       << "\n";
+}
+
+void Repl::cmd_delete(const std::string& arg) {
+  if (arg.empty()) {
+    out_ << "deleted " << breakpoints_.size() << (breakpoints_.size() == 1 ? " breakpoint\n" : " breakpoints\n");
+    breakpoints_.clear();
+    return;
+  }
+  char* end = nullptr;
+  const long line = std::strtol(arg.c_str(), &end, 10);
+  if (end == arg.c_str() || *end != '\0' || line < 1 || !breakpoints_.erase(static_cast<std::uint32_t>(line))) {
+    err_ << "delete: no breakpoint on line '" << arg << "'\n";
+    return;
+  }
+  out_ << "deleted breakpoint " << base_name(file_) << ":" << line << "\n";
+}
+
+void Repl::cmd_undo() {
+  if (history_.empty()) {
+    err_ << "undo: nothing to undo\n";
+    return;
+  }
+  UndoEntry e = std::move(history_.back());
+  history_.pop_back();
+  seq_->restore(e.snapshot);
+  session_ = std::move(e.session);
+  out_ << "undone: " << e.what << "; at " << position_text() << "\n";
+}
+
+// ----- display -----------------------------------------------------------------------------------
+
+Repl::Position Repl::position() const {
+  Position p;
+  const RunState& st = seq_->state();
+  for (const OperationRecord& r : st.operations)
+    if (r.status == OperationStatus::done) ++p.operations_done;
+  if (st.current_operation) p.frames_in_operation = st.operations[*st.current_operation].frame_count;
+  if (const ast::Stmt* next = seq_->next_statement(); next && next->range.file == main_file_)
+    p.line = sources_.file(main_file_).line_column(next->range.begin).line;
+  return p;
+}
+
+std::string Repl::position_text() const {
+  if (!seq_) return "(nothing loaded)";
+  const RunState& st = seq_->state();
+  if (st.current_operation) {
+    const OperationRecord& r = st.operations[*st.current_operation];
+    return location_text(sources_, r.operation.range) + " (in " + operation_name(r.operation.kind) + ", " +
+           std::to_string(r.frame_count) + (r.frame_count == 1 ? " frame" : " frames") + " done)";
+  }
+  if (const ast::Stmt* next = seq_->next_statement()) return location_text(sources_, next->range);
+  if (st.error) return "the failed run's end";
+  if (st.finished) return "the end";
+  return "the start";
+}
+
+std::string Repl::prompt() const {
+  if (!seq_) return "marionette> ";
+  const RunState& st = seq_->state();
+  const std::string name = base_name(file_);
+  auto line_of = [&](lang::SourceRange r) {
+    return std::to_string(sources_.file(r.file).line_column(r.begin).line);
+  };
+  if (st.current_operation) {
+    const OperationRecord& r = st.operations[*st.current_operation];
+    return name + ":" + line_of(r.operation.range) + " [" + operation_name(r.operation.kind) + " frame " + std::to_string(r.frame_count) + "]> ";
+  }
+  if (const ast::Stmt* next = seq_->next_statement()) {
+    if (next->range.file == main_file_) return name + ":" + line_of(next->range) + "> ";
+    return base_name(sources_.file(next->range.file).path()) + ":" + line_of(next->range) + "> ";
+  }
+  if (st.error) return name + ": failed> ";
+  if (st.finished) return name + ": end> ";
+  return name + "> ";
+}
+
+std::string Repl::frame_line(std::size_t index) const {
+  const RunState& st = seq_->state();
+  const Frame& f = *st.frames.at(index);
+  const OperationRecord& r = st.operations.at(f.operation);
+  std::string s = "frame " + std::to_string(f.index) + " of [" + std::to_string(r.operation.index) + "] " + operation_name(r.operation.kind) +
+                  "  parameter " + format_real(f.parameter) + "  t = " + format_number({f.time, lang::Dimension::of_time()});
+  if (const ManikinFrame* m = f.manikins.empty() ? nullptr : &f.manikins[0]; m && m->comfort) s += "  comfort " + format_real(*m->comfort);
+  return s;
+}
+
+void Repl::print_operation_done(const OperationRecord& r) {
+  std::string s = "done [" + std::to_string(r.operation.index) + "] " + r.operation.text + "  (" + location_text(sources_, r.operation.range) +
+                  ", " + std::to_string(r.frame_count) + (r.frame_count == 1 ? " frame" : " frames");
+  if (r.frame_count > 0) {
+    const Frame& last = *seq_->state().frames[r.first_frame + r.frame_count - 1];
+    s += ", t = " + format_number({last.time, lang::Dimension::of_time()});
+  }
+  out_ << s << ")\n";
+}
+
+void Repl::show_source(lang::SourceRange range, int context_lines) {
+  if (!sources_.valid(range.file)) return;
+  const lang::SourceFile& f = sources_.file(range.file);
+  const auto lc = f.line_column(range.begin);
+  const long first = std::max<long>(1, static_cast<long>(lc.line) - context_lines);
+  const long last = std::min<long>(f.line_count(), static_cast<long>(lc.line) + context_lines);
+  for (long l = first; l <= last; ++l) {
+    std::string number = std::to_string(l);
+    out_ << (l == static_cast<long>(lc.line) ? "-> " : "   ") << std::string(number.size() < 4 ? 4 - number.size() : 0, ' ') << number
+         << " | " << f.line_text(static_cast<std::uint32_t>(l)) << "\n";
+  }
+}
+
+void Repl::cmd_where() {
+  const RunState& st = seq_->state();
+  lang::SourceRange range{};
+  if (st.current_operation) range = st.operations[*st.current_operation].operation.range;
+  else if (const ast::Stmt* next = seq_->next_statement()) range = next->range;
+  else if (st.error) range = st.error->range;
+  out_ << "at " << position_text() << "\n";
+  if (range.file != 0) show_source(range, 2);
+  for (const CallSite& c : seq_->call_stack()) {
+    out_ << "  in " << c.what;
+    if (c.call.file != 0) out_ << " called at " << location_text(sources_, c.call);
+    out_ << "\n";
+  }
+  out_ << "  " << st.operations.size() << " operations, " << st.frames.size() << " frames so far\n";
+}
+
+const Frame* Repl::last_frame_or_say() {
+  const Frame* f = seq_->state().last_frame();
+  if (f == nullptr) out_ << "no frame yet (no instruction has produced one)\n";
+  return f;
+}
+
+void Repl::cmd_show(const std::string& arg) {
+  auto [what, name] = split_word(arg);
+  static const std::set<std::string> kinds = {"pose", "torques", "loads", "forces", "contacts", "comfort", "clip", "cable"};
+  if (!kinds.count(what)) {
+    err_ << "usage: show pose|torques|loads|forces|contacts|comfort|clip NAME|cable NAME\n";
+    return;
+  }
+  if ((what == "clip" || what == "cable") == name.empty()) {
+    err_ << "usage: show " << what << (name.empty() ? " NAME\n" : " (takes no name)\n");
+    return;
+  }
+  const RunState& st = seq_->state();
+  const Scene& scene = st.scene;
+  // Resolve names first, so that a typo is reported also before the first frame.
+  std::optional<ClipRef> clip;
+  std::optional<std::uint32_t> cable;
+  if (what == "clip") {
+    const auto dot = name.find('.');
+    std::vector<ClipRef> found;
+    std::vector<std::string> all;
+    for (std::uint32_t c = 0; c < scene.cables.size(); ++c)
+      for (std::uint32_t k = 0; k < scene.cables[c].clips.size(); ++k) {
+        const std::string full = scene.cables[c].name + "." + scene.cables[c].clips[k].name;
+        all.push_back(full);
+        if (dot != std::string::npos ? full == name : scene.cables[c].clips[k].name == name) found.push_back({c, k});
+      }
+    if (found.size() != 1) {
+      err_ << "show clip: " << (found.empty() ? "no clip '" : "ambiguous clip '") << name << "'";
+      if (found.empty()) {
+        const std::string s = lang::suggest_name(name, all);
+        if (!s.empty()) err_ << "; did you mean '" << s << "'?";
+        else if (all.empty()) err_ << " (no cable is declared yet)";
+      } else {
+        err_ << "; write CABLE." << name;
+      }
+      err_ << "\n";
+      return;
+    }
+    clip = found[0];
+  }
+  if (what == "cable") {
+    std::vector<std::string> all;
+    for (std::uint32_t c = 0; c < scene.cables.size(); ++c) {
+      all.push_back(scene.cables[c].name);
+      if (scene.cables[c].name == name) cable = c;
+    }
+    if (!cable) {
+      err_ << "show cable: no cable '" << name << "'";
+      const std::string s = lang::suggest_name(name, all);
+      if (!s.empty()) err_ << "; did you mean '" << s << "'?";
+      err_ << "\n";
+      return;
+    }
+  }
+  const Frame* f = last_frame_or_say();
+  if (f == nullptr) return;
+  out_ << "frame " << f->index << " (t = " << format_number({f->time, lang::Dimension::of_time()}) << ")\n";
+  auto manikin_name = [&](std::uint32_t m) { return m < scene.manikins.size() ? scene.manikins[m].name : "manikin " + std::to_string(m); };
+  auto joint_name = [&](std::uint32_t m, std::size_t j) -> std::string {
+    if (m < st.layout.manikins.size() && j < st.layout.manikins[m].joint_names.size()) return st.layout.manikins[m].joint_names[j];
+    return "joint " + std::to_string(j);
+  };
+  if (what == "pose" || what == "torques" || what == "loads") {
+    for (const ManikinFrame& m : f->manikins) {
+      const std::vector<double>& v = what == "pose" ? m.joint_values : what == "torques" ? m.joint_torques : m.joint_loads;
+      out_ << manikin_name(m.manikin) << ":";
+      if (v.empty()) out_ << " (not computed by the executor)";
+      out_ << "\n";
+      for (std::size_t j = 0; j < v.size(); ++j) {
+        const std::string jn = joint_name(m.manikin, j);
+        out_ << "  " << jn << std::string(jn.size() < 28 ? 28 - jn.size() : 1, ' ') << format_real(v[j]);
+        if (what == "loads") {
+          auto peak = st.peak_loads.find(manikin_name(m.manikin) + "." + jn);
+          if (peak != st.peak_loads.end()) out_ << "   (peak " << format_real(peak->second) << ")";
+        }
+        out_ << "\n";
+      }
+      if (what == "pose" && m.com) out_ << "  centre of mass " << vec_text(*m.com, "m") << "\n";
+    }
+    if (f->manikins.empty()) out_ << "(no manikin in the frame)\n";
+    if (what == "pose") out_ << "(joint values in rad, translations in m)\n";
+    if (what == "torques") out_ << "(N*m; N for translations)\n";
+    if (what == "loads") out_ << "(torque / strength)\n";
+    return;
+  }
+  auto clip_name = [&](const ClipRef& c) {
+    if (c.cable < scene.cables.size() && c.clip < scene.cables[c.cable].clips.size())
+      return scene.cables[c.cable].name + "." + scene.cables[c.cable].clips[c.clip].name;
+    return std::string("clip ?");
+  };
+  if (what == "forces") {
+    std::size_t n = 0;
+    for (const ClipFrame& c : f->clips) {
+      if (!c.wrench) continue;
+      ++n;
+      out_ << "  " << clip_name(c.clip) << ": |F| = " << format_number({norm(c.wrench->force), lang::Dimension::of_force()})
+           << "  F = " << vec_text(c.wrench->force, "N") << "  M = " << vec_text(c.wrench->torque, "N*m") << "\n";
+    }
+    if (n == 0) out_ << "(no clip forces in the frame)\n";
+    else out_ << "(the cable's wrench on whatever holds each clip, at the clip, world frame)\n";
+    return;
+  }
+  if (what == "contacts") {
+    std::size_t n = 0;
+    for (const ManikinFrame& m : f->manikins)
+      for (const ContactForce& c : m.contacts) {
+        ++n;
+        out_ << "  " << manikin_name(m.manikin) << "." << c.limb << ": F = " << vec_text(c.wrench.force, "N")
+             << "  M = " << vec_text(c.wrench.torque, "N*m");
+        if (c.point) out_ << "  at " << vec_text(*c.point, "m");
+        out_ << "\n";
+      }
+    if (n == 0) out_ << "(no contact forces in the frame)\n";
+    return;
+  }
+  if (what == "comfort") {
+    for (const ManikinFrame& m : f->manikins) {
+      out_ << manikin_name(m.manikin) << ": comfort " << (m.comfort ? format_real(*m.comfort) : std::string("(not computed)")) << "\n";
+      for (const ComfortTerm& t : m.comfort_terms) out_ << "  " << t.name << " " << format_real(t.value) << "\n";
+    }
+    if (f->manikins.empty()) out_ << "(no manikin in the frame)\n";
+    return;
+  }
+  if (what == "clip") {
+    const ClipFrame* c = f->clip(*clip);
+    out_ << clip_name(*clip) << ":";
+    if (c == nullptr) {
+      out_ << " (not in the frame)\n";
+      return;
+    }
+    out_ << "\n";
+    if (c->pose) {
+      out_ << "  position " << vec_text(c->pose->position, "m") << "\n";
+      out_ << "  dir " << vec_text(c->pose->dir(), "") << " up " << vec_text(c->pose->up(), "") << "\n";
+    }
+    if (c->arc_length) out_ << "  arc length " << format_number({*c->arc_length, lang::Dimension::of_length()}) << "\n";
+    if (c->wrench)
+      out_ << "  force " << vec_text(c->wrench->force, "N") << " (|F| = " << format_number({norm(c->wrench->force), lang::Dimension::of_force()})
+           << ")\n  torque " << vec_text(c->wrench->torque, "N*m") << "\n";
+    for (const HandRef& h : st.scene_state.holders(*clip)) out_ << "  held by " << scene.hand_name(h) << "\n";
+    return;
+  }
+  // cable
+  const CableFrame* cf = nullptr;
+  for (const CableFrame& c : f->cables)
+    if (c.cable == *cable) cf = &c;
+  out_ << scene.cables[*cable].name << ": length " << format_number({scene.cables[*cable].length, lang::Dimension::of_length()});
+  if (cf == nullptr) {
+    out_ << " (not in the frame)\n";
+    return;
+  }
+  out_ << ", " << cf->nodes.size() << " nodes\n";
+  if (!cf->nodes.empty()) {
+    out_ << "  first node " << vec_text(cf->nodes.front(), "m") << "\n  last node  " << vec_text(cf->nodes.back(), "m") << "\n";
+    double lowest = cf->nodes.front()[2];
+    for (const Vec3& n : cf->nodes) lowest = std::min(lowest, n[2]);
+    out_ << "  lowest z " << format_number({lowest, lang::Dimension::of_length()}) << "\n";
+  }
+  if (cf->energy) out_ << "  energy " << format_real(*cf->energy) << " J\n";
+  if (cf->stable) out_ << "  " << (*cf->stable ? "stable equilibrium" : "UNSTABLE equilibrium") << "\n";
+}
+
+// ----- reload ------------------------------------------------------------------------------------
+
+void Repl::replay(const Position& target) {
+  auto done_ops = [&] {
+    std::size_t n = 0;
+    for (const OperationRecord& r : seq_->state().operations)
+      if (r.status == OperationStatus::done) ++n;
+    return n;
+  };
+  Stop s = settle();
+  // The same number of completed instructions.
+  while (s == Stop::done && done_ops() < target.operations_done) s = advance_checked();
+  if (s == Stop::done) s = settle();
+  // Frames into the running one.
+  while (s == Stop::done && target.frames_in_operation > 0) {
+    if (seq_->operation_running() &&
+        seq_->state().operations[*seq_->state().current_operation].frame_count >= target.frames_in_operation)
+      break;
+    s = advance_checked();
+    if (s == Stop::done && !seq_->operation_running() && done_ops() > target.operations_done) break;  // it ended sooner
+  }
+  // Statements up to the same line, without starting another instruction.
+  if (s == Stop::done && target.frames_in_operation == 0 && target.line) {
+    for (;;) {
+      s = settle();
+      if (s != Stop::done) break;
+      const ast::Stmt* next = seq_->next_statement();
+      if (next == nullptr || is_instruction(*next)) break;
+      if (next->range.file == main_file_ && sources_.file(main_file_).line_column(next->range.begin).line == *target.line) break;
+      s = advance_checked();
+      if (s != Stop::done) break;
+    }
+  }
+  if (s == Stop::interrupted) {
+    out_ << "interrupted; the replay stopped at " << position_text() << "\n";
+    before_instruction_.reset();
+    return;
+  }
+  if (s != Stop::done) report_stop(s);
+  const Position now = position();
+  const bool same = now.operations_done == target.operations_done && now.frames_in_operation == target.frames_in_operation &&
+                    (target.frames_in_operation > 0 || now.line == target.line);
+  out_ << (same ? "replayed to " : "replayed as far as possible, to ") << position_text() << " (" << now.operations_done
+       << (now.operations_done == 1 ? " instruction" : " instructions") << " done";
+  if (now.frames_in_operation > 0)
+    out_ << ", " << now.frames_in_operation << (now.frames_in_operation == 1 ? " frame" : " frames") << " into the next";
+  out_ << ")\n";
+}
+
+void Repl::cmd_reload() {
+  const Position target = position();
+  lang::DiagnosticEngine diagnostics(sources_);
+  auto program = std::make_unique<lang::CheckedProgram>(lang::check_file(sources_, diagnostics, file_, frontend_));
+  if (!diagnostics.diagnostics().empty()) err_ << diagnostics.render_all_text();
+  if (!program->loaded || diagnostics.has_errors()) {
+    err_ << "reload: " << file_ << " has errors; the previous version stays loaded\n";
+    return;
+  }
+  install(std::move(program));
+  // Breakpoints on lines that no longer start a statement are dropped.
+  const auto lines = statement_lines();
+  for (auto it = breakpoints_.begin(); it != breakpoints_.end();) {
+    if (std::binary_search(lines.begin(), lines.end(), *it)) {
+      ++it;
+    } else {
+      out_ << "breakpoint on line " << *it << " deleted (no statement starts there now)\n";
+      it = breakpoints_.erase(it);
+    }
+  }
+  out_ << "reloaded " << file_ << "\n";
+  replay(target);
+}
+
+// ----- language input ----------------------------------------------------------------------------
+
+void Repl::cmd_input(const std::string& text) {
+  const RunState& st = seq_->state();
+  lang::SnippetContext context;
+  context.module = static_cast<std::uint32_t>(program_->main_module);
+  if (!st.activations.empty()) {
+    context.module = st.activations.back().module;
+    for (const Binding& b : st.activations.back().locals) context.locals.push_back(b.symbol);
+  }
+  context.session = session_;
+  lang::DiagnosticEngine diagnostics(sources_);
+  ++input_count_;
+  lang::Snippet snippet =
+      lang::check_snippet_source(*program_, sources_, diagnostics, "<input " + std::to_string(input_count_) + ">", text, context, frontend_);
+  if (!diagnostics.diagnostics().empty()) err_ << diagnostics.render_all_text();
+  snippets_.push_back(std::move(snippet));
+  const lang::Snippet& sn = snippets_.back();
+  if (!sn.ok) return;
+  if (sn.expression) {
+    try {
+      const Value v = seq_->evaluate(*sn.expression);
+      out_ << format_value(v, &seq_->state().scene, true) << "\n";
+    } catch (const RuntimeException& e) {
+      err_ << render_runtime_error(sources_, e.error());
+    }
+    return;
+  }
+  if (!sn.script || sn.script->statements.empty()) return;
+  if (seq_->failed()) {
+    err_ << "the run stopped with an error: 'undo' or 'reload' before running statements\n";
+    return;
+  }
+  for (const auto& s : sn.script->statements) {
+    const bool simple = s->kind == ast::StmtKind::let || s->kind == ast::StmtKind::assign || s->kind == ast::StmtKind::print ||
+                        s->kind == ast::StmtKind::expect;
+    if (!simple && seq_->operation_running()) {
+      err_ << "an instruction is running: 'step' finishes it (or 'undo')\n";
+      return;
+    }
+    if (!simple && !st.prepared) {
+      err_ << "the scene is not complete yet: instructions, loops and calls at the prompt run once a task has started ('step')\n";
+      return;
+    }
+  }
+  UndoEntry entry{seq_->snapshot(), session_, "the input '" + trim(text) + "'"};
+  const std::size_t expectations = st.expectations.size();
+  for (const auto& s : sn.script->statements) {
+    const std::size_t depth = seq_->depth();
+    const StepEvent ev = seq_->execute_extra(*s);
+    Stop stop = ev.kind == StepEvent::Kind::failed ? Stop::failed : Stop::done;
+    if (stop == Stop::done && (seq_->operation_running() || seq_->depth() > depth))
+      stop = drive([&](const StepEvent&) { return seq_->depth() <= depth && !seq_->operation_running(); }, false);
+    if (stop == Stop::finished) stop = Stop::done;  // a line run after the end
+    if (stop != Stop::done) {
+      if (stop == Stop::failed && seq_->error()) err_ << render_runtime_error(sources_, *seq_->error());
+      if (stop == Stop::interrupted) out_ << "interrupted; ";
+      seq_->restore(entry.snapshot);
+      session_ = entry.session;
+      before_instruction_.reset();
+      out_ << "the input was not run; the state is that before it\n";
+      return;
+    }
+  }
+  before_instruction_.reset();
+  for (std::size_t i = expectations; i < seq_->state().expectations.size(); ++i)
+    if (seq_->state().expectations[i].passed) out_ << "expectation passed: " << seq_->state().expectations[i].message << "\n";
+  for (const lang::Symbol* l : sn.lets) {
+    session_[l->name] = l;
+    const auto it = seq_->state().globals.find(l);
+    if (it != seq_->state().globals.end()) out_ << l->name << " = " << format_value(it->second, &seq_->state().scene, true) << "\n";
+  }
+  history_.push_back(std::move(entry));
+}
+
+}  // namespace marionette::runtime

@@ -1,0 +1,12 @@
+# The REPL's tests: sessions piped from text with their transcripts checked (test double executor,
+# and the real coupled executor in one session), and the checker's snippet API.
+add_executable(test_repl test_repl.cpp test_snippet.cpp ${MARIONETTE_SOURCE_ROOT}/tests/runtime/recording_executor.cpp)
+target_link_libraries(test_repl PRIVATE marionette_runtime GTest::gtest_main GTest::gmock)
+target_compile_definitions(test_repl PRIVATE MARIONETTE_REPL_SCRIPTS="${CMAKE_CURRENT_SOURCE_DIR}/scripts"
+                                             MARIONETTE_EXAMPLES_DIR="${MARIONETTE_SOURCE_ROOT}/examples")
+gtest_discover_tests(test_repl DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit;repl")
+
+# How long `step` takes per instruction kind with the real executor (docs/performance.md, REPL).
+add_executable(bench_repl_step bench_repl_step.cpp)
+target_link_libraries(bench_repl_step PRIVATE marionette_runtime)
+target_compile_definitions(bench_repl_step PRIVATE MARIONETTE_EXAMPLES_DIR="${MARIONETTE_SOURCE_ROOT}/examples")
