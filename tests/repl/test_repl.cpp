@@ -367,13 +367,28 @@ TEST(Repl, RealExecutorSessionOnTheHoseExample) {
   repl.handle("step frame");
   ASSERT_FALSE(repl.sequencer()->state().error) << out.str();
   EXPECT_EQ(repl.sequencer()->state().frames.size(), frames + 1);
-  repl.handle("norm(force(hose.handle)) < 40 N");
+  // The expression reads the frame just computed: the same number `show forces` prints.
+  const auto handle = st.scene.find_clip("hose", "handle");
+  ASSERT_TRUE(handle);
+  const ClipFrame* cf = st.last_frame()->clip(*handle);
+  ASSERT_TRUE(cf && cf->wrench);
+  const std::string force = format_number({norm(cf->wrench->force), Dimension::of_force()});
+  const Vec3 first_force = cf->wrench->force;
+  const std::vector<double> first_joints = st.last_frame()->manikins.at(0).joint_values;
+  repl.handle("norm(force(hose.handle))");
   repl.handle("show forces");
   repl.handle("undo");
   EXPECT_EQ(motion_text(repl.sequencer()->state(), repl.sources(), ro), before);
-  EXPECT_TRUE(in_order(out.str(), {"done [2] grasp hose.handle with right_hand", "frame ", "of [4] move", "true", "hose.handle: |F| = ",
-                                   "undone: step frame"}))
+  EXPECT_EQ(repl.sequencer()->state().frames.size(), frames);
+  EXPECT_TRUE(in_order(out.str(), {"done [2] grasp hose.handle with right_hand", "frame ", "of [4] move", "\n" + force + "\n",
+                                   "hose.handle: |F| = " + force, "undone: step frame"}))
       << out.str();
+  // Forward again: the executor's state was restored, so the frame is computed again bit for bit.
+  repl.handle("step frame");
+  const Frame* again = repl.sequencer()->state().last_frame();
+  ASSERT_TRUE(again && again->clip(*handle) && again->clip(*handle)->wrench);
+  EXPECT_EQ(again->clip(*handle)->wrench->force, first_force);
+  EXPECT_EQ(again->manikins.at(0).joint_values, first_joints);
 }
 
 }  // namespace
