@@ -109,6 +109,7 @@ struct Hold {
 struct Support {
   bool active = false;
   Vector3d point = Vector3d::Zero(), normal = Vector3d::UnitZ();
+  bool at = false;  // `at` given: the palm rests at `point`
   std::string obstacle;
 };
 
@@ -133,6 +134,7 @@ struct Step {
   Isometry3d clip_target = Isometry3d::Identity();  // runtime convention
   double tolerance = 0.0;
   std::vector<std::pair<Reach, Isometry3d>> reach;  // reaching hands and their grip targets
+  double reach_tolerance = 0.0;                     // m the grip may leave the straight approach line
   Vector3d snap_force = Vector3d::Zero();           // on the clip's holders (total)
   double release_scale = 0.0;                       // share of the let-go loads still felt
 };
@@ -646,7 +648,10 @@ BeginResult AssemblyExecutor::begin(const Operation& operation, const ExecutionC
             sup.point = ev(g.center) + 0.5 * g.size.z * Vector3d::UnitZ();
             sup.obstacle = g.name;
           }
-          if (k.at) sup.point = ev(*k.at);
+          if (k.at) {
+            sup.point = ev(*k.at);
+            sup.at = true;
+          }
           st.bodies[m].supports[static_cast<std::size_t>(h)] = sup;
           st.bodies[m].hands[static_cast<std::size_t>(h)].active = false;
           st.kind = OpKind::single;
@@ -738,7 +743,7 @@ NextResult AssemblyExecutor::next(Frame& frame, const ExecutionContext& context)
           const Matrix3d in_clip = I.clip_runtime_pose(I.net(hold.clip)).linear().transpose() * data.frame_rotation[static_cast<std::size_t>(f)];
           Vector3d x = in_clip.col(0);
           x.x() = 0.0;
-          if (x.norm() > 1e-6) {
+          if (!hold.free_axis && x.norm() > 1e-6) {
             hold.grip.col(2) = Vector3d::UnitX();
             hold.grip.col(0) = x.normalized();
             hold.grip.col(1) = hold.grip.col(2).cross(hold.grip.col(0));
@@ -748,6 +753,9 @@ NextResult AssemblyExecutor::next(Frame& frame, const ExecutionContext& context)
       } else {
         const double u = std::min(1.0, static_cast<double>(k) / approach);
         for (const Reach& reach : st.reaches) step.reach.emplace_back(reach, interpolate(reach.from, reach.to, u));
+        // Before the clip the grip only passes near the straight line (within half the distance
+        // still to go), so the hand can go round an obstacle on the line, e.g. over a sill.
+        step.reach_tolerance = u < 1.0 ? 0.5 * (1.0 - u) * distance : 0.0;
       }
       r = I.solve(step, frame);
       if (r.kind == NextKind::failed && step.last)
@@ -873,13 +881,20 @@ NextResult AssemblyExecutor::Impl::solve_once(const Step& step, Frame& frame, bo
         sc.surface_normal = s.normal;
         if (!s.obstacle.empty()) sc.exempt_obstacles.push_back(s.obstacle);
         p.supports.push_back(sc);
+        // `at`: the palm rests at that point (within 5 mm), not anywhere on the plane.
+        if (s.at) p.guided_points.push_back({sc.label + " support point", palm_frame(h), Vector3d::Zero(), s.point, 0.005});
       }
       bool reaching = false;
       for (const auto& [reach, target] : step.reach)
         if (reach.manikin == static_cast<int>(m) && reach.hand == h) {
           // The hand may roll about the clip's dir while it approaches: the posture chooses the
           // grip's roll, which the grasp keeps.
-          p.frame_targets.push_back({hand_label(static_cast<int>(m), h), grip_frame(h), target, posture::RotationFreedom::about_z});
+          // With `free about` an axis the hand turns about that one instead.
+          const posture::RotationFreedom approach_freedom = reach.hold.free_axis ? freedom_of(reach.hold) : posture::RotationFreedom::about_z;
+          if (step.reach_tolerance > 1e-3)
+            p.guided_points.push_back({hand_label(static_cast<int>(m), h), grip_frame(h), Vector3d::Zero(), target.translation(), step.reach_tolerance});
+          else
+            p.frame_targets.push_back({hand_label(static_cast<int>(m), h), grip_frame(h), target, approach_freedom});
           reaching = true;
         }
       if (reaching || !hold.active) continue;
@@ -889,10 +904,22 @@ NextResult AssemblyExecutor::Impl::solve_once(const Step& step, Frame& frame, bo
       const Isometry3d clip_rt = moved ? step.clip_target : clip_runtime_pose(n);
       const std::size_t holder_count = holders(hold.clip).size();
       const posture::RotationFreedom freedom = freedom_of(hold);
-      if (moved && step.tolerance > 0 && holder_count == 1 && freedom == posture::RotationFreedom::none) {
+      // Lever of the axis points: a path tolerance t lets the clip turn by about t / lever, so a long
+      // lever keeps the orientation close to the path's while the position may deviate by t (a
+      // short one gave large rotations, over which the linearised cable torque is poor and the
+      // fixed point iteration stalls).
+      const double lever = 0.5;
+      if (hold.free_axis && freedom != posture::RotationFreedom::none) {
+        // Free about an axis through the clip: the clip point and a point 10 cm along the axis are
+        // guided (within the path tolerance, or 0.2 mm), so the hand turns about that axis while the
+        // clip stays put.
+        const Isometry3d g2c = c2g.inverse();
+        const double tol = moved && step.tolerance > 0 && holder_count == 1 ? step.tolerance : 2e-4;
+        for (const Vector3d& o : {Vector3d(0, 0, 0), Vector3d(lever * ev(*hold.free_axis))})
+          p.guided_points.push_back({"clip", grip_frame(h), g2c * o, clip_rt * o, tol});
+      } else if (moved && step.tolerance > 0 && holder_count == 1) {
         // The clip may deviate from the path by the tolerance: its point and two axis points are guided.
         const Isometry3d g2c = c2g.inverse();
-        const double lever = 0.1;
         for (const Vector3d& o : {Vector3d(0, 0, 0), Vector3d(lever, 0, 0), Vector3d(0, 0, lever)})
           p.guided_points.push_back({"clip", grip_frame(h), g2c * o, clip_rt * o, step.tolerance});
       } else {
@@ -935,6 +962,8 @@ NextResult AssemblyExecutor::Impl::solve_once(const Step& step, Frame& frame, bo
   coupling::CouplingSettings cs;
   cs.feedback = st.feedback;
   cs.max_iterations = options.max_coupling_iterations;
+  cs.acceptable_position = 1e-4;
+  cs.acceptable_wrench = 1e-3;
   coupling::CoupledSceneResult r;
   if (cable) {
     r = coupling::solve_scene(*cable, parts, cs, &st.cable_log);
@@ -967,6 +996,9 @@ NextResult AssemblyExecutor::Impl::solve_once(const Step& step, Frame& frame, bo
     if (cable) write_cable_poses();
     return {NextKind::failed, m};
   }
+  if (!r.tight)
+    frame.notes.push_back("coupling stopped after " + std::to_string(r.iterations) + " iterations at a clip pose change of " + num(r.pose_change) +
+                          " m and a relative wrench change of " + num(r.wrench_change) + " (strict: 1e-06; accepted: 1e-04 m, 1e-03)");
   if (cable && r.cable.ok() && !r.cable.stable)
     frame.notes.push_back("the cable equilibrium is unstable (" + std::to_string(r.cable.negative_eigenvalues) + " negative eigenvalues)");
   double posture_residual = 0.0;
@@ -996,6 +1028,8 @@ NextResult AssemblyExecutor::Impl::solve_once(const Step& step, Frame& frame, bo
   st.time += step.dt;
   fill(frame, step, r.iterations, r.pose_change, r.wrench_change, r.cable_iterations, r.posture_iterations, cable ? &r.cable : nullptr,
        posture_residual, posture_ok);
+  for (SolverStats& s : frame.solvers)
+    if (s.solver == "coupling") s.converged = r.tight;
   return {step.last ? NextKind::last_frame : NextKind::frame, ""};
 }
 

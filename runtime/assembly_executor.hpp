@@ -15,7 +15,7 @@ struct AssemblyExecutorOptions {
   int reach_frames = 5;          // frames of a grasp's reach motion
   int release_frames = 4;        // frames over which a released hand's load eases off
   double speed = 0.25;           // m/s of the held clip, for the motion clock
-  int max_coupling_iterations = 30;
+  int max_coupling_iterations = 25;
 };
 
 class AssemblyExecutor final : public OperationExecutor {

@@ -203,7 +203,14 @@ CoupledSceneResult solve_scene(cable::CableSolver& cable, const std::vector<Mani
         result.converged = true;
         break;
       }
-      if (it == settings.max_iterations) break;
+      if (it == settings.max_iterations) {
+        if (settings.acceptable_position > 0 && dpose * settings.position_tolerance <= settings.acceptable_position &&
+            dwrench <= settings.acceptable_wrench) {
+          result.converged = true;
+          result.tight = false;
+        }
+        break;
+      }
     }
 
     // 3. Stiffness and the posture solves with the linearised cable.
@@ -275,7 +282,10 @@ CoupledSceneResult solve_scene(cable::CableSolver& cable, const std::vector<Mani
       const double da = log_so3(from_hands[k].linear() * poses[k].linear().transpose()).norm();
       residual = std::max({residual, dp / settings.position_tolerance, da / settings.angle_tolerance});
     }
-    if (residual > 0.9 * previous_residual && residual > 1.0) relaxation = std::max(0.125, 0.5 * relaxation);
+    if (residual > previous_residual && residual > 1.0)
+      relaxation = std::max(0.125, 0.5 * relaxation);
+    else if (residual < 0.5 * previous_residual)
+      relaxation = std::min(1.0, 2.0 * relaxation);
     previous_residual = residual;
     for (std::size_t k = 0; k < slots.size(); ++k) {
       if (relaxation >= 1.0 || !settings.feedback) {

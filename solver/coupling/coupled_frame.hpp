@@ -40,6 +40,11 @@ struct CouplingSettings {
   double torque_floor = 1e-4;         // N m
   bool feedback = true;               // false: the cable is solved and reported but not felt
   bool exact_stiffness = true;        // false: K = 0 (wrench frozen per iteration) — for comparison
+  // After max_iterations, a fixed point within these looser tolerances is accepted (and reported
+  // as not tight); 0 = off. For hands free within a path tolerance the posture's optimum is flat,
+  // and the optimiser's own accuracy limits the fixed point to about 1e-5 m.
+  double acceptable_position = 0.0;   // m (angles in rad alike)
+  double acceptable_wrench = 0.0;     // relative
 };
 
 // The cable wrench on a hand, linearised about a reference clip pose; applied at the hand frame
@@ -131,6 +136,7 @@ struct CoupledSceneResult {
   std::vector<double> pose_change_history;
   cable::SolveReport cable;
   std::vector<ManikinOutcome> manikins;  // parallel to the parts
+  bool tight = true;                     // converged within the strict tolerances
 };
 
 // The fixed point for several manikins (`parts`) around one cable network.

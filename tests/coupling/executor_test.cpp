@@ -100,12 +100,13 @@ const ClipRef kEnd{0, 0};
 
 // Σ contact forces + the cable's wrench on the holder + weight = 0: the manikin's balance holds with
 // the wrench the cable exerts at the final clip pose (both equilibria at once).
-double force_balance_error(const Frame& f, double extra_force_along = 0.0, Eigen::Vector3d along = Eigen::Vector3d::Zero()) {
+double force_balance_error(const Frame& f, double extra_force_along = 0.0, Eigen::Vector3d along = Eigen::Vector3d::Zero(),
+                           bool holding = true) {
   const ManikinFrame* mf = f.manikin(0);
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   for (const ContactForce& c : mf->contacts) sum += ev(c.wrench.force);
   for (const ClipFrame& c : f.clips)
-    if (c.clip == kEnd && c.wrench) sum += ev(c.wrench->force);
+    if (holding && c.clip == kEnd && c.wrench) sum += ev(c.wrench->force);
   sum += male50().total_mass() * Eigen::Vector3d(0, 0, -9.81);
   sum += extra_force_along * along;
   return sum.norm();
@@ -267,8 +268,9 @@ task t {
   ASSERT_NE(hand, nullptr);
   EXPECT_GE(hand->wrench.force.z, -1e-9);  // pushing only
   const Eigen::Isometry3d palm = frame_pose(f, "left_palm");
-  EXPECT_LT((palm.translation() - Eigen::Vector3d(0.45, 0.20, 0.80)).norm(), 1e-4);
-  EXPECT_LT(force_balance_error(f), 1e-3);
+  EXPECT_LT((palm.translation() - Eigen::Vector3d(0.45, 0.20, 0.80)).norm(), 0.005 + 1e-6);
+  EXPECT_LT(std::abs(palm.translation().z() - 0.80), 1e-5);  // on the surface
+  EXPECT_LT(force_balance_error(f, 0.0, Eigen::Vector3d::Zero(), false), 1e-3);
 }
 
 TEST(Executor, LookAtTurnsTheGazeTowardsThePoint) {
@@ -344,7 +346,7 @@ task t {
   o.err = &err;
   EXPECT_EQ(run_command(o), 70);
   EXPECT_NE(err.str().find("unreachable.task:27:3: runtime error:"), std::string::npos) << err.str();
-  EXPECT_NE(err.str().find("beyond reach"), std::string::npos) << err.str();
+  EXPECT_NE(err.str().find("left hand"), std::string::npos) << err.str();
   std::ifstream j(*o.json_path);
   std::stringstream js;
   js << j.rdbuf();
@@ -379,7 +381,7 @@ task t {
   ASSERT_GE(r->state().frames.size(), 5u);
   // every frame kept is a converged one: the cable's clip is where the hand is
   for (const FramePtr& fr : r->state().frames) {
-    if (fr->operation != 1) continue;
+    if (fr->operation != 2) continue;
     EXPECT_LT((frame_pose(*fr, "right_hand_grip").translation() - ev(fr->clip(kEnd)->pose->position)).norm(), 1e-5);
   }
 }
@@ -495,7 +497,7 @@ cable lead {
   material soft
   elements 24
   clip start at 0 m   fixed
-  clip far at 0.3 m   fixed pose (0.60, 0.30, 1.10) m dir +y up +z
+  clip far at 0.7 m   fixed pose (0.60, 0.30, 1.10) m dir +y up +z
 }
 clip_group junction {
   clips trunk.split, branch.root
