@@ -218,6 +218,15 @@ TEST(Repl, InstructionsTypedAtThePromptRunAtOnce) {
   EXPECT_EQ(s.state().frames.size(), 3u);
   s.run({"undo"});
   EXPECT_EQ(s.motion(), before);
+  // A proc call, a loop and an if typed at the prompt run as a whole, then the program goes on.
+  t = s.run({"push(c: hose.handle)", "for j in 1 .. 2 { print j * pushes }", "if pushes > 1 { print \"many\" } else { print \"few\" }",
+             "where"});
+  EXPECT_TRUE(in_order(t, {"> push(c: hose.handle)\n", "done [1] move c along insert steps 3  (session.task:18:3, 3 frames", "pushed\n",
+                           "\n2\n4\n", "\nmany\n", "> where\nat session.task:25:3", "in task assemble"}));
+  EXPECT_EQ(s.state().frames.size(), 4u);
+  EXPECT_EQ(s.repl.undo_depth(), 4u);  // step + the three lines
+  s.run({"undo", "undo", "undo"});
+  EXPECT_EQ(s.motion(), before);
   // The program continues after a typed instruction with the operation numbers going on.
   s.run({"wait 2 s", "step"});
   EXPECT_EQ(s.state().operations.size(), 3u);
@@ -346,6 +355,9 @@ TEST(Repl, WithoutAFileCommandsSayWhatIsMissing) {
   EXPECT_TRUE(repl.handle("step"));
   EXPECT_TRUE(repl.handle("1 + 1"));
   EXPECT_TRUE(repl.handle("load /nonexistent/x.task"));
+  EXPECT_TRUE(repl.handle("load " + std::string(MARIONETTE_REPL_SCRIPTS)));
+  EXPECT_THAT(out.str(), HasSubstr("it is a directory, not a script"));
+  EXPECT_EQ(repl.prompt(), "marionette> ");
   EXPECT_THAT(out.str(), HasSubstr("no program is loaded"));
   EXPECT_THAT(out.str(), HasSubstr("/nonexistent/x.task"));
   EXPECT_FALSE(repl.handle("quit"));
