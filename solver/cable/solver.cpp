@@ -52,10 +52,19 @@ const char* to_string(SolveStatus s) {
 // ---------------------------------------------------------------------------------------------
 // Newton iteration on the free DOFs.
 
+namespace {
+constexpr double kMinDamping = 1e-3;  ///< first Marquardt damping after a hard line-search cut
+}  // namespace
+
 SolveReport CableSolver::Impl::newton() {
   SolveReport r;
   r.substeps = 1;
   const double tol = options.relative_tolerance;
+  // Levenberg-Marquardt damping kept between iterations (a trust-region safeguard): raised when
+  // the line search had to cut the step hard (the quadratic model of this non-convex energy was
+  // poor), lowered when full steps are accepted. It only changes the path, never the converged
+  // state (same gradient test); near the solution it decays to 0 and Newton is quadratic.
+  double damping = 0.0;
   for (int it = 0;; ++it) {
     assemble(cur);
     factor_valid = false;
@@ -86,8 +95,9 @@ SolveReport CableSolver::Impl::newton() {
     double dmean = 0.0;
     for (int i = 0; i < nf; ++i) dmean += std::abs(diag_orig[i]);
     dmean = dmean / nf + 1e-300;
-    // Try the plain Newton matrix first, then continue from a tenth of the last shift that worked.
-    double mu = 0.0;
+    // Try the plain Newton matrix first (or the damping the last steps asked for), then continue
+    // from a tenth of the last shift that worked.
+    double mu = damping;
     bool ok = false;
     for (int attempt = 0; attempt < 60; ++attempt) {
       if (mu > 0.0)
@@ -128,6 +138,7 @@ SolveReport CableSolver::Impl::newton() {
     double alpha = 1.0;
     if (max_rot > 0.5) alpha = std::min(alpha, 0.5 / max_rot);
     if (max_pos > 0.25 * length_scale) alpha = std::min(alpha, 0.25 * length_scale / max_pos);
+    const double alpha_full = alpha;
     const double slope = grad.head(nf).dot(step);
     const double E0 = energy_value;
     const double noise = 1e-13 * (std::abs(E0) + gross * length_scale);
@@ -151,6 +162,9 @@ SolveReport CableSolver::Impl::newton() {
       r.message = "no energy decrease along the Newton direction (relative residual " + fmt(r.residual) + ")";
       return r;
     }
+    if (alpha < 0.2 * alpha_full) damping = std::max(10.0 * mu, kMinDamping);
+    else if (alpha == alpha_full) damping = 0.1 * mu < kMinDamping ? 0.0 : 0.1 * mu;
+    else damping = mu;
     std::swap(cur, trial);
   }
 }
@@ -334,6 +348,76 @@ std::optional<CableError> CableSolver::Impl::check_reach() const {
   return std::nullopt;
 }
 
+bool CableSolver::Impl::solve_cold(SolveReport& total) {
+  // No previous equilibrium. Starts, in order: the current state (the guess made at creation or
+  // reset, possibly perturbed by the caller), then fresh guesses at the target poses with the
+  // span shapes chosen by energy, pure sag, pure tangent-scale loop and half of each. From each
+  // start: Newton; if it fails, Newton without gravity and gravity ramped back in (substeps).
+  // The first start that ends in a stable equilibrium wins (deterministic order).
+  hP0 = hP1;
+  hR0 = hR1;
+  hg0 = hg1 = 1.0;
+  set_homotopy(1.0);
+  const SolverState start = cur;
+  static constexpr double kStarts[] = {-2.0, -1.0, 0.0, 1.0, 0.5};
+  SolverState fallback;
+  bool have_fallback = false;
+  SolveReport fallback_report;
+  for (double share : kStarts) {
+    if (share == -2.0) cur = start;
+    else {
+      cur = start;
+      initial_guess(cur, share);
+    }
+    const SolverState guess = cur;
+    hg0 = 1.0;
+    set_homotopy(1.0);
+    SolveReport r = newton();
+    total.iterations += r.iterations;
+    bool ok = r.status == SolveStatus::Converged;
+    if (ok) {
+      total.substeps = 1;
+      total.residual = r.residual;
+    } else {
+      // Solve without gravity, then ramp gravity in.
+      cur = guess;
+      hg0 = 0.0;
+      set_homotopy(0.0);
+      SolveReport r0 = newton();
+      total.iterations += r0.iterations;
+      if (r0.status == SolveStatus::Converged) ok = attempt(0.0, 1.0, 1, total);
+      else {
+        total.status = r0.status;
+        total.message = r0.message;
+      }
+    }
+    hg0 = 1.0;
+    gravity_scale = 1.0;
+    if (!ok) continue;
+    // Keep the first equilibrium in any case; look further only if it is unstable.
+    SolveReport probe = total;
+    probe.status = SolveStatus::Converged;
+    finish_report(probe);
+    if (probe.stable) return true;
+    if (!have_fallback) {
+      fallback = cur;
+      fallback_report = total;
+      have_fallback = true;
+    }
+  }
+  if (have_fallback) {
+    const int iterations = total.iterations;
+    total = fallback_report;
+    total.iterations = iterations;
+    cur = fallback;
+    assemble(cur);
+    factor_valid = false;
+    return true;
+  }
+  cur = start;
+  return false;
+}
+
 SolveReport CableSolver::Impl::solve_with_substeps() {
   SolveReport total;
   total.substeps = 0;
@@ -362,31 +446,7 @@ SolveReport CableSolver::Impl::solve_with_substeps() {
     ok = attempt(0.0, 1.0, 0, total);
     if (!ok) cur = keep;
   } else {
-    hP0 = hP1;
-    hR0 = hR1;
-    hg0 = hg1 = 1.0;
-    set_homotopy(1.0);
-    const SolverState start = cur;
-    SolveReport r = newton();
-    total.iterations += r.iterations;
-    if (r.status == SolveStatus::Converged) {
-      ok = true;
-      total.substeps = 1;
-      total.residual = r.residual;
-    } else {
-      // Cold start failed: solve without gravity, then ramp gravity in.
-      cur = start;
-      hg0 = 0.0;
-      set_homotopy(0.0);
-      SolveReport r0 = newton();
-      total.iterations += r0.iterations;
-      if (r0.status == SolveStatus::Converged) ok = attempt(0.0, 1.0, 1, total);
-      else {
-        total.status = r0.status;
-        total.message = r0.message;
-      }
-      if (!ok) cur = start;
-    }
+    ok = solve_cold(total);
   }
   gravity_scale = 1.0;
   if (!ok) {

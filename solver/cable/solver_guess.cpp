@@ -46,7 +46,15 @@ struct GuessCurve {
 
 }  // namespace
 
-void CableSolver::Impl::initial_guess(SolverState& st) const {
+// Number of clip-to-clip spans of cable k (one guess parameter each).
+int CableSolver::Impl::guess_spans(int k) const {
+  int clips = 0;
+  for (const SpecialPoint& sp : model.points())
+    if (sp.cable == k && sp.clip >= 0) ++clips;
+  return std::max(0, clips - 1);
+}
+
+void CableSolver::Impl::initial_guess(SolverState& st, double forced_share) const {
   const NetworkSpec& spec = model.spec();
   for (size_t b = 0; b < bodies.size(); ++b)
     if (!bodies[b].prescribed) {
@@ -56,9 +64,43 @@ void CableSolver::Impl::initial_guess(SolverState& st) const {
   for (size_t p = 0; p < model.points().size(); ++p) st.s[p] = model.points()[p].arc_length;
   for (auto& phi : st.phi) phi = 0.0;
   update_dependents(st);
-  Vector3d gdir = spec.gravity.norm() > 0.0 ? Vector3d(spec.gravity.normalized()) : Vector3d(-Vector3d::UnitZ());
+  // Every span between consecutive clips is a Hermite curve through the clip poses that has the
+  // span's arc length. The excess length over the chord is taken up partly by the tangent scale
+  // (a loop in the clip directions) and partly by a bulge in the gravity direction (a sag); the
+  // share w of the tangent scale is chosen per span among a few candidates by the lowest total
+  // energy (elastic + gravity) of the guess, one span after the other (deterministic).
+  static constexpr double kShares[] = {0.0, 0.25, 0.5, 0.75, 1.0};
+  std::vector<std::vector<double>> share(model.cables().size());
+  for (size_t k = 0; k < model.cables().size(); ++k)
+    share[k].assign(guess_spans(static_cast<int>(k)), forced_share >= 0.0 ? forced_share : 1.0);
+  for (size_t k = 0; k < model.cables().size(); ++k) guess_cable(st, static_cast<int>(k), share[k]);
+  guess_node_frames(st);
+  if (forced_share >= 0.0) return;
+  for (size_t k = 0; k < model.cables().size(); ++k)
+    for (size_t span = 0; span < share[k].size(); ++span) {
+      double best_energy = evaluate_energy(st);
+      double best = share[k][span];
+      for (double w : kShares) {
+        if (w == best) continue;
+        share[k][span] = w;
+        guess_cable(st, static_cast<int>(k), share[k]);
+        guess_node_frames(st);
+        const double e = evaluate_energy(st);
+        if (std::isfinite(e) && e < best_energy) {
+          best_energy = e;
+          best = w;
+        }
+      }
+      share[k][span] = best;
+      guess_cable(st, static_cast<int>(k), share[k]);
+      guess_node_frames(st);
+    }
+}
 
-  for (size_t k = 0; k < model.cables().size(); ++k) {
+void CableSolver::Impl::guess_cable(SolverState& st, int k, const std::vector<double>& share) const {
+  const NetworkSpec& spec = model.spec();
+  const Vector3d gdir = spec.gravity.norm() > 0.0 ? Vector3d(spec.gravity.normalized()) : Vector3d(-Vector3d::UnitZ());
+  {
     const CableMesh& cm = model.cables()[k];
     // Node arc lengths.
     std::vector<double> s_node(cm.nodes, 0.0);
@@ -79,7 +121,7 @@ void CableSolver::Impl::initial_guess(SolverState& st) const {
     std::vector<Anchor> anchors;
     for (size_t p = 0; p < model.points().size(); ++p) {
       const SpecialPoint& sp = model.points()[p];
-      if (static_cast<size_t>(sp.cable) != k || sp.clip < 0) continue;
+      if (sp.cable != k || sp.clip < 0) continue;
       const NodeFrame& f = frames[clip_frame[sp.clip]];
       Anchor a;
       a.node = sp.node - cm.first_node;
@@ -113,10 +155,23 @@ void CableSolver::Impl::initial_guess(SolverState& st) const {
         cv.pb = B.p;
         cv.ta = A.t;
         cv.tb = B.t;
-        cv.T = std::max(c, 1e-3 * arc);
+        const double T0 = std::max(c, 1e-3 * arc);
+        cv.T = T0;
         const Vector3d ch = c > 1e-12 ? Vector3d(chord / c) : any_perpendicular(gdir);
         Vector3d n = gdir - gdir.dot(ch) * ch;
         cv.n = n.norm() > 1e-6 ? Vector3d(n.normalized()) : any_perpendicular(ch);
+        // Tangent scale that alone gives the arc length (bisection; the length grows ~ T).
+        if (a < share.size() && share[a] > 0.0 && cv.length() < arc) {
+          double lo = T0;
+          double hi = T0;
+          for (int it = 0; it < 60 && cv.length() < arc; ++it) cv.T = (hi *= 2.0);
+          for (int it = 0; it < 60; ++it) {
+            cv.T = 0.5 * (lo + hi);
+            if (cv.length() < arc) lo = cv.T;
+            else hi = cv.T;
+          }
+          cv.T = T0 + share[a] * (0.5 * (lo + hi) - T0);
+        }
         if (cv.length() < arc) {
           double hi = arc;
           cv.A = hi;
@@ -159,18 +214,27 @@ void CableSolver::Impl::initial_guess(SolverState& st) const {
     std::vector<Quaterniond> q(cm.edges);
     q[0] = Quaterniond::FromTwoVectors(Vector3d::UnitZ(), t[0]);
     for (int i = 1; i < cm.edges; ++i) q[i] = (Quaterniond::FromTwoVectors(t[i - 1], t[i]) * q[i - 1]).normalized();
+    // Natural twist accumulated along the cable (K0_3 at each node over the mean edge length):
+    // the guess is twisted by it, and the clips' roll mismatch is corrected modulo 2 pi around it.
+    std::vector<double> natural(cm.edges, 0.0);
+    for (int i = 1; i < cm.edges; ++i) {
+      const int e = cm.first_edge + i;
+      const double ka = interval_segment(model.edge_interval()[e - 1]).natural_curvature.z();
+      const double kb = interval_segment(model.edge_interval()[e]).natural_curvature.z();
+      natural[i] = natural[i - 1] + 0.5 * (ka * rest_length(st, e - 1) + kb * rest_length(st, e));
+    }
     // Twist mismatch at each fixed clip (measured on the edge after it, or before at the end).
     std::vector<std::pair<double, double>> twist;  // (edge index, angle)
     for (size_t p = 0; p < model.points().size(); ++p) {
       const SpecialPoint& sp = model.points()[p];
-      if (static_cast<size_t>(sp.cable) != k || sp.clip < 0) continue;
+      if (sp.cable != k || sp.clip < 0) continue;
       const NodeFrame& f = frames[clip_frame[sp.clip]];
       if (f.kind != FrameKind::Fixed) continue;
       const int local = sp.node - cm.first_node;
       const int e = std::min(local, cm.edges - 1);
       const Eigen::Matrix3d Re = q[e].toRotationMatrix();
       const Vector3d d1c = st.frame[clip_frame[sp.clip]] * Vector3d::UnitX();
-      double ang = std::atan2(d1c.dot(Re.col(1)), d1c.dot(Re.col(0)));
+      double ang = std::atan2(d1c.dot(Re.col(1)), d1c.dot(Re.col(0))) - natural[e];
       if (!twist.empty()) {
         while (ang - twist.back().second > M_PI) ang -= 2 * M_PI;
         while (ang - twist.back().second < -M_PI) ang += 2 * M_PI;
@@ -190,9 +254,12 @@ void CableSolver::Impl::initial_guess(SolverState& st) const {
               break;
             }
       }
-      st.q[cm.first_edge + i] = (quat_exp(ang * t[i]) * q[i]).normalized();
+      st.q[cm.first_edge + i] = (quat_exp((ang + natural[i]) * t[i]) * q[i]).normalized();
     }
   }
+}
+
+void CableSolver::Impl::guess_node_frames(SolverState& st) const {
   // Node frames: free ones copy the adjacent edge, rings take the twist of the adjacent edge.
   for (size_t f = 0; f < frames.size(); ++f) {
     const NodeFrame& fr = frames[f];

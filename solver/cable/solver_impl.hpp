@@ -143,7 +143,15 @@ struct CableSolver::Impl {
   void build_pattern();
   void update_maps(const SolverState& st);
   void update_dependents(SolverState& st) const;
-  void initial_guess(SolverState& st) const;
+  /// Smooth guess through the clip poses of `st`. forced_share < 0: the tangent-scale share of
+  /// every span is chosen by the lowest energy; otherwise that share for every span.
+  void initial_guess(SolverState& st, double forced_share = -1.0) const;
+  bool solve_cold(SolveReport& total);
+  int guess_spans(int cable) const;
+  /// Guess of cable `cable`'s nodes and edge frames; share[span] = part of the excess length taken
+  /// by the Hermite tangent scale (the rest by a gravity bulge).
+  void guess_cable(SolverState& st, int cable, const std::vector<double>& share) const;
+  void guess_node_frames(SolverState& st) const;
 
   // Evaluation.
   double rest_length(const SolverState& st, int edge) const;
