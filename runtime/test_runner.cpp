@@ -1,6 +1,11 @@
 #include "runtime/test_runner.hpp"
 
 #include <fnmatch.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include <algorithm>
 #include <atomic>
@@ -478,6 +483,85 @@ ScriptResult run_script(const std::string& path, const TestOptions& options) {
   return r;
 }
 
+namespace {
+
+nlohmann::json result_json(const ScriptResult& r) {
+  return {{"status", static_cast<int>(r.status)}, {"reason", r.reason}, {"details", r.details}, {"golden_note", r.golden_note},
+          {"seconds", r.seconds}};
+}
+
+bool write_all(int fd, const std::string& data) {
+  std::size_t done = 0;
+  while (done < data.size()) {
+    const ssize_t n = ::write(fd, data.data() + done, data.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    done += static_cast<std::size_t>(n);
+  }
+  return true;
+}
+
+}  // namespace
+
+ScriptResult run_script_isolated(const std::string& path, const TestOptions& options) {
+  int fds[2];
+  if (::pipe(fds) != 0) return run_script(path, options);
+  const auto t0 = std::chrono::steady_clock::now();
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    ::close(fds[0]);
+    ::close(fds[1]);
+    return run_script(path, options);
+  }
+  if (pid == 0) {  // the child: run, send the result, leave without running the parent's exit code
+    ::close(fds[0]);
+    std::string payload;
+    try {
+      payload = result_json(run_script(path, options)).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+    } catch (...) {
+      payload.clear();
+    }
+    const bool ok = write_all(fds[1], payload);
+    ::close(fds[1]);
+    ::_exit(ok ? 0 : 3);
+  }
+  ::close(fds[1]);
+  std::string payload;
+  char buffer[65536];
+  for (;;) {
+    const ssize_t n = ::read(fds[0], buffer, sizeof buffer);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    payload.append(buffer, static_cast<std::size_t>(n));
+  }
+  ::close(fds[0]);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  ScriptResult r;
+  r.path = path;
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (WIFSIGNALED(status)) {
+    const int sig = WTERMSIG(status);
+    fail(r, TestStatus::error, "crashed: signal " + std::to_string(sig) + " (" + ::strsignal(sig) + ")");
+    r.details.push_back("the script's process was killed by signal " + std::to_string(sig) + " (" + ::strsignal(sig) +
+                        "): a bug in marionette; rerun it alone with `marionette run " + path + "` to debug");
+    return r;
+  }
+  try {
+    const nlohmann::json j = nlohmann::json::parse(payload);
+    r.status = static_cast<TestStatus>(j.at("status").get<int>());
+    r.reason = j.at("reason").get<std::string>();
+    r.details = j.at("details").get<std::vector<std::string>>();
+    r.golden_note = j.at("golden_note").get<std::string>();
+    r.seconds = j.at("seconds").get<double>();
+  } catch (const nlohmann::json::exception&) {
+    fail(r, TestStatus::error, "the script's process exited (status " + std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) +
+                                   ") without a result");
+  }
+  return r;
+}
+
 std::string result_line(const ScriptResult& r, bool show_time) {
   std::string line = test_status_name(r.status);
   line.resize(6, ' ');
@@ -570,10 +654,13 @@ int test_command(const TestOptions& options) {
     for (const std::string& d : r.details) out << indent(d, "    ");
     out.flush();
   };
+  auto run_one = [&](const std::string& script) {
+    return options.isolate ? run_script_isolated(script, options) : run_script(script, options);
+  };
   const std::size_t jobs = options.jobs <= 0 ? std::max(1u, std::thread::hardware_concurrency()) : static_cast<std::size_t>(options.jobs);
   if (jobs <= 1 || scripts.size() == 1) {
     for (std::size_t i = 0; i < scripts.size(); ++i) {
-      results[i] = run_script(scripts[i], options);
+      results[i] = run_one(scripts[i]);
       print(results[i]);
     }
   } else {
@@ -587,7 +674,7 @@ int test_command(const TestOptions& options) {
     for (std::size_t w = 0; w < std::min(jobs, scripts.size()); ++w)
       workers.emplace_back([&] {
         for (std::size_t i = next++; i < scripts.size(); i = next++) {
-          ScriptResult r = run_script(scripts[i], options);
+          ScriptResult r = run_one(scripts[i]);
           std::lock_guard<std::mutex> lock(mutex);
           results[i] = std::move(r);
           done[i] = true;

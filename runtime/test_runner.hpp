@@ -64,6 +64,9 @@ struct TestOptions {
   bool update_golden = false;
   bool show_time = true;              // false: no times in the output (byte-identical output)
   bool verbose = false;               // also the script's `print` output
+  // Each script in a child process (fork), so that a crash in a solver is that script's ERROR
+  // ("crashed: signal 11 (Segmentation fault)") instead of the end of the whole run.
+  bool isolate = true;
   std::string stdlib_dir;             // empty: lang::resolve_stdlib_dir(MARIONETTE_STDLIB_DIR)
   // A fresh executor per script (called from the worker threads); null: make_default_executor.
   std::function<std::unique_ptr<OperationExecutor>()> make_executor;
@@ -78,6 +81,8 @@ std::vector<std::string> discover_scripts(const std::vector<std::string>& paths,
 bool filter_matches(const std::string& pattern, const std::string& path);
 
 ScriptResult run_script(const std::string& path, const TestOptions& options);
+// run_script in a forked child; the result comes back as JSON through a pipe.
+ScriptResult run_script_isolated(const std::string& path, const TestOptions& options);
 
 // The JUnit XML of a suite (one <testsuite name="marionette">, one <testcase> per script).
 std::string junit_xml(const std::vector<ScriptResult>& results);

@@ -1,4 +1,9 @@
 # The script test runner (`marionette test`): runs scripts with the RecordingExecutor test double.
 add_executable(test_runner test_runner.cpp test_golden.cpp ${MARIONETTE_SOURCE_ROOT}/tests/runtime/recording_executor.cpp)
 target_link_libraries(test_runner PRIVATE marionette_runtime GTest::gtest_main GTest::gmock)
-gtest_discover_tests(test_runner DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit;test_runner")
+gtest_discover_tests(test_runner DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit")
+
+# The project's own small regression scripts with the real (coupled) executor, about 1 s; scripts/test.sh also runs
+# them together with examples/ outside ctest (docs/testing.md).
+add_test(NAME script_suite COMMAND marionette test ${MARIONETTE_SOURCE_ROOT}/tests/scripts --no-time -j 2)
+set_tests_properties(script_suite PROPERTIES LABELS "scripts")

@@ -62,6 +62,7 @@ public:
     TestOptions o;
     o.paths = paths.empty() ? std::vector<std::string>{path()} : std::move(paths);
     o.show_time = false;
+    o.isolate = false;  // in-process by default; the isolation tests turn it on
     o.stdlib_dir = MARIONETTE_STDLIB_DIR;
     o.make_executor = [config] { return std::make_unique<RecordingExecutor>(config); };
     o.out = &out;

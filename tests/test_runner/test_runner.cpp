@@ -2,6 +2,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <csignal>
+#include <cstdlib>
 #include <map>
 #include <regex>
 
@@ -208,6 +210,51 @@ TEST(TestRunner, ParallelRunEqualsSerialRun) {
   EXPECT_THAT(serial.out, HasSubstr("[golden ok]"));
   EXPECT_THAT(one.out, HasSubstr("[no golden]"));
   EXPECT_EQ(last_line(serial.out), "4 passed, 3 failed, 1 skipped");
+}
+
+TEST(TestRunner, IsolatedRunsGiveTheSameResultsAsInProcess) {
+  SuiteDir suite("isolated");
+  write_mixed_suite(suite);
+  ASSERT_EQ(suite.run({}, [](TestOptions& o) { o.update_golden = true; }).code, 1);
+  const RunnerOutcome in_process = suite.run({});
+  const RunnerOutcome isolated = suite.run({}, [](TestOptions& o) { o.isolate = true; });
+  const RunnerOutcome isolated_parallel = suite.run({}, [](TestOptions& o) {
+    o.isolate = true;
+    o.jobs = 3;
+  });
+  EXPECT_EQ(in_process.out, isolated.out);
+  EXPECT_EQ(in_process.out, isolated_parallel.out);
+  EXPECT_EQ(isolated.code, in_process.code);
+}
+
+// An executor that crashes the process in its first next() (a stand-in for a solver bug).
+class AbortingExecutor final : public OperationExecutor {
+public:
+  std::string name() const override { return "aborting (test)"; }
+  PrepareResult prepare(const Scene& scene) override { return inner_.prepare(scene); }
+  BeginResult begin(const Operation& op, const ExecutionContext& context) override { return inner_.begin(op, context); }
+  NextResult next(Frame&, const ExecutionContext&) override { std::abort(); }
+  std::unique_ptr<ExecutorSnapshot> snapshot() const override { return inner_.snapshot(); }
+  void restore(const ExecutorSnapshot& snapshot) override { inner_.restore(snapshot); }
+
+private:
+  RecordingExecutor inner_;
+};
+
+TEST(TestRunner, ACrashIsThatScriptsErrorWhenIsolated) {
+  SuiteDir suite("crash");
+  const std::string crash = suite.write("a_crash.task", scene_script(kPassingBody));
+  suite.write("b_ok.task", "let x = 1 m\nexpect x > 0 m\n");
+  const RunnerOutcome r = suite.run({}, [](TestOptions& o) {
+    o.isolate = true;
+    o.jobs = 2;
+    o.make_executor = [] { return std::make_unique<AbortingExecutor>(); };
+  });
+  EXPECT_EQ(r.code, 1);
+  EXPECT_THAT(line_for(r.out, "a_crash.task"), HasSubstr("ERROR " + crash));
+  EXPECT_THAT(line_for(r.out, "a_crash.task"), HasSubstr("crashed: signal " + std::to_string(SIGABRT)));
+  EXPECT_THAT(line_for(r.out, "b_ok.task"), HasSubstr("PASS "));
+  EXPECT_EQ(last_line(r.out), "1 passed, 1 failed");
 }
 
 // --- JUnit ------------------------------------------------------------------------------------
