@@ -281,7 +281,11 @@ void diagnose(PostureEvaluator& ev, Eigen::VectorXd z, PostureResult& result) {
     std::ostringstream os;
     os.precision(3);
     double shortfall = 0.0;
-    if (!P.feet.empty() && P.supports.empty() && -F.z() > 1e-9) {
+    // Supporting hands on surfaces that can carry weight (normal within 60° of vertical) join the
+    // feet: their contact points, projected onto the floor, are corners of the support polygon.
+    bool vertical_supports = true;
+    for (const detail::CompiledSupport& s : P.supports) vertical_supports = vertical_supports && s.normal.z() > 0.5;
+    if (!P.feet.empty() && vertical_supports && -F.z() > 1e-9) {
       const double h = P.feet.front().floor;
       const Eigen::Vector3d Fc = -F, Mc = -M;
       const Eigen::Vector2d cop((h * Fc.x() - Mc.y()) / Fc.z(), (Mc.x() + h * Fc.y()) / Fc.z());
@@ -294,6 +298,10 @@ void diagnose(PostureEvaluator& ev, Eigen::VectorXd z, PostureResult& result) {
             corners.emplace_back(c.x(), c.y());
           }
       }
+      for (const detail::CompiledSupport& s : P.supports) {
+        const Eigen::Vector3d& c = ev.data.frame_position[static_cast<std::size_t>(s.frame)];
+        corners.emplace_back(c.x(), c.y());
+      }
       const double outside = polygon_signed_distance(convex_hull(corners), cop);
       const double horizontal = std::hypot(F.x(), F.y());
       double mu = 0.0;
@@ -301,7 +309,7 @@ void diagnose(PostureEvaluator& ev, Eigen::VectorXd z, PostureResult& result) {
       if (outside > 0.0) {
         shortfall = outside;
         os << "no balanced posture: the centre of mass and loads project " << format_metres(outside)
-           << " outside the support polygon";
+           << " outside the support polygon" << (P.supports.empty() ? "" : " of the feet and the supporting hand");
       } else if (horizontal > mu * -F.z()) {
         shortfall = horizontal / -F.z() - mu;
         os << "no balanced posture: the horizontal load needs a friction coefficient of " << horizontal / -F.z()

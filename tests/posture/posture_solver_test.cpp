@@ -358,10 +358,8 @@ TEST(PostureSolver, SlidingFeetStepTowardsAFarTargetInsteadOfOverReaching) {
               a.comfort.total, b.configuration[0], b.comfort.total);
 }
 
-TEST(PostureSolver, SupportingHandCarriesPartOfTheWeight) {
-  const mm::ManikinModel& m = default_manikin();
-  mp::CollisionWorld world;
-  ASSERT_TRUE(world.add_box("table", pose(Eigen::Matrix3d::Identity(), {0.75, 0.0, 0.375}), {0.5, 1.2, 0.75}));
+// Standing, the left palm on the top (z = 0.75) of the world's "table" at (0.6, 0.25).
+static mp::PostureProblem left_hand_on_the_table(const mm::ManikinModel& m, const mp::CollisionWorld& world) {
   mp::PostureProblem p = standing_problem(m);
   p.world = &world;
   p.clearance.exempt_links = {"right_foot", "right_toes", "left_foot", "left_toes"};
@@ -372,6 +370,14 @@ TEST(PostureSolver, SupportingHandCarriesPartOfTheWeight) {
   s.surface_normal = Eigen::Vector3d::UnitZ();
   s.exempt_obstacles = {"table"};
   p.supports.push_back(s);
+  return p;
+}
+
+TEST(PostureSolver, SupportingHandCarriesPartOfTheWeight) {
+  const mm::ManikinModel& m = default_manikin();
+  mp::CollisionWorld world;
+  ASSERT_TRUE(world.add_box("table", pose(Eigen::Matrix3d::Identity(), {0.75, 0.0, 0.375}), {0.5, 1.2, 0.75}));
+  mp::PostureProblem p = left_hand_on_the_table(m, world);
   p.frame_targets.push_back({"right hand", "right_hand_grip", pose(Eigen::Matrix3d::Identity(), {0.75, -0.25, 0.95}), mp::RotationFreedom::free});
   mp::PostureSolver solver(m);
   const mp::PostureResult r = solver.solve(p);
@@ -487,5 +493,31 @@ TEST(PostureSolver, ImpossibleBalanceIsExplainedByTheSupportPolygon) {
   // resultant of weight and loads still falls outside the feet.
   EXPECT_GT(r.infeasibility.front().shortfall, 1e-3);
   EXPECT_NE(r.message.find("outside the support polygon"), std::string::npos) << r.message;
+  std::printf("%s\n", r.message.c_str());
+}
+
+TEST(PostureSolver, ImpossibleBalanceWithASupportingHandGivesTheDistanceOutsideFeetAndHand) {
+  // The left hand leans on a table in front-left; a 1500 N load hangs from the right hand far out
+  // to the right: the resultant falls outside the polygon of the feet and the supporting hand.
+  const mm::ManikinModel& m = default_manikin();
+  mp::CollisionWorld world;
+  ASSERT_TRUE(world.add_box("table", pose(Eigen::Matrix3d::Identity(), {0.75, 0.3, 0.375}), {0.5, 0.6, 0.75}));
+  mp::PostureProblem p = left_hand_on_the_table(m, world);
+  const mp::SupportContact& s = p.supports.front();
+  // The support surface is a plane: keep the palm on the table top (within 2 cm of its point).
+  p.guided_points.push_back({"left palm on the table", "left_palm", Eigen::Vector3d::Zero(), s.surface_point, 0.02});
+  p.frame_targets.push_back({"right hand", "right_hand_grip", pose(Eigen::Matrix3d::Identity(), {0.2, -0.6, 1.0}), mp::RotationFreedom::free});
+  p.loads.push_back({"heavy", "right_hand_grip", {{0.0, 0.0, -1500.0}, Eigen::Vector3d::Zero()}, nullptr});
+  mp::PostureSolver solver(m);
+  const mp::PostureResult r = solver.solve(p);
+  ASSERT_EQ(r.status, mp::PostureStatus::infeasible) << r.message;
+  ASSERT_FALSE(r.infeasibility.empty());
+  EXPECT_EQ(r.infeasibility.front().constraint, "balance") << r.message;
+  EXPECT_NE(r.message.find("outside the support polygon of the feet and the supporting hand"), std::string::npos) << r.message;
+  // 1500 N at y = -0.6 against ~770 N of body weight near y = 0 puts the resultant near
+  // y = -0.40, ~0.27 m beyond the right sole's outer edge (y ≈ -0.13); leaning the body left
+  // (towards the supporting hand) takes some of that back: the reported distance is of that order.
+  EXPECT_GT(r.infeasibility.front().shortfall, 0.05);
+  EXPECT_LT(r.infeasibility.front().shortfall, 0.3);
   std::printf("%s\n", r.message.c_str());
 }
