@@ -60,6 +60,7 @@ SolveReport CableSolver::Impl::newton() {
   SolveReport r;
   r.substeps = 1;
   const double tol = options.relative_tolerance;
+  const int max_iterations = cold ? std::max(options.max_iterations, options.max_cold_iterations) : options.max_iterations;
   // Levenberg-Marquardt damping kept between iterations (a trust-region safeguard): raised when
   // the line search had to cut the step hard (the quadratic model of this non-convex energy was
   // poor), lowered when full steps are accepted. It only changes the path, never the converged
@@ -84,7 +85,7 @@ SolveReport CableSolver::Impl::newton() {
       r.status = SolveStatus::Converged;
       return r;
     }
-    if (it >= options.max_iterations) {
+    if (it >= max_iterations) {
       r.status = SolveStatus::MaxIterations;
       r.message = "Newton did not converge in " + std::to_string(it) + " iterations (relative residual " +
                   fmt(r.residual) + ")";
@@ -348,6 +349,57 @@ std::optional<CableError> CableSolver::Impl::check_reach() const {
   return std::nullopt;
 }
 
+bool CableSolver::Impl::relaxed_continuation(const SolverState& start, SolveReport& total) {
+  // Homotopy from a relaxed state: every clip of a cable placed on the straight line through its
+  // first clip along that clip's direction, at its arc length, with the first clip's orientation,
+  // without gravity. The straight cable is then an exact equilibrium (for a cable without
+  // natural curvature), and the poses and gravity are moved together to the target with the
+  // substepping continuation (tangent predictor, bisection). Only for networks whose bodies are
+  // all standalone prescribed clips (a group's clips cannot be put on a line).
+  for (const Body& b : bodies)
+    if (!b.prescribed || b.group >= 0) return false;
+  const NetworkSpec& spec = model.spec();
+  hP0 = hP1;
+  hR0 = hR1;
+  for (size_t k = 0; k < model.cables().size(); ++k) {
+    int first = -1;
+    for (size_t c = 0; c < spec.clips.size(); ++c)
+      if (static_cast<size_t>(spec.clips[c].cable) == k &&
+          (first < 0 || spec.clips[c].arc_length < spec.clips[first].arc_length))
+        first = static_cast<int>(c);
+    if (first < 0) continue;
+    const int b0 = clip_body[first];
+    const Vector3d d = hR1[b0] * Vector3d::UnitZ();
+    for (size_t c = 0; c < spec.clips.size(); ++c) {
+      if (static_cast<size_t>(spec.clips[c].cable) != k) continue;
+      const int b = clip_body[c];
+      hP0[b] = hP1[b0] + (spec.clips[c].arc_length - spec.clips[first].arc_length) * d;
+      hR0[b] = hR1[b0];
+    }
+  }
+  hg0 = 0.0;
+  hg1 = 1.0;
+  cur = start;
+  set_homotopy(0.0);
+  initial_guess(cur, 0.0);
+  SolveReport r0 = newton();
+  total.iterations += r0.iterations;
+  bool ok = false;
+  if (r0.status == SolveStatus::Converged) {
+    predicted = false;
+    ok = attempt(0.0, 1.0, 0, total);
+  } else {
+    total.status = r0.status;
+    total.message = r0.message;
+  }
+  hP0 = hP1;
+  hR0 = hR1;
+  hg0 = 1.0;
+  set_homotopy(1.0);
+  if (!ok) cur = start;
+  return ok;
+}
+
 bool CableSolver::Impl::solve_cold(SolveReport& total) {
   // No previous equilibrium. Starts, in order: the current state (the guess made at creation or
   // reset, possibly perturbed by the caller), then fresh guesses at the target poses with the
@@ -372,7 +424,9 @@ bool CableSolver::Impl::solve_cold(SolveReport& total) {
     const SolverState guess = cur;
     hg0 = 1.0;
     set_homotopy(1.0);
+    cold = true;
     SolveReport r = newton();
+    cold = false;
     total.iterations += r.iterations;
     bool ok = r.status == SolveStatus::Converged;
     if (ok) {
@@ -404,6 +458,12 @@ bool CableSolver::Impl::solve_cold(SolveReport& total) {
       fallback_report = total;
       have_fallback = true;
     }
+  }
+  if (relaxed_continuation(start, total)) {
+    SolveReport probe = total;
+    probe.status = SolveStatus::Converged;
+    finish_report(probe);
+    if (probe.stable || !have_fallback) return true;
   }
   if (have_fallback) {
     const int iterations = total.iterations;

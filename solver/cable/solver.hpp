@@ -27,6 +27,7 @@ const char* to_string(SolveStatus status);
 
 struct SolveOptions {
   int max_iterations = 200;            ///< Newton iterations per (sub)step
+  int max_cold_iterations = 1000;      ///< Newton iterations of a first solve from the initial guess
   double relative_tolerance = 1e-9;    ///< |g| <= tol * |g|_gross (see docs)
   int max_substep_depth = 6;           ///< up to 2^depth substeps when a large move fails
   bool estimate_smallest_eigenvalue = true;

@@ -147,6 +147,7 @@ struct CableSolver::Impl {
   /// every span is chosen by the lowest energy; otherwise that share for every span.
   void initial_guess(SolverState& st, double forced_share = -1.0) const;
   bool solve_cold(SolveReport& total);
+  bool relaxed_continuation(const SolverState& start, SolveReport& total);
   int guess_spans(int cable) const;
   /// Guess of cable `cable`'s nodes and edge frames; share[span] = part of the excess length taken
   /// by the Hermite tangent scale (the rest by a gravity bulge).
@@ -161,6 +162,7 @@ struct CableSolver::Impl {
 
   // Solving.
   SolveReport newton();
+  bool cold = false;  ///< solving without a previous equilibrium (larger iteration budget)
   SolveReport solve_with_substeps();
   void finish_report(SolveReport& r);
   bool attempt(double a, double b, int depth, SolveReport& total);
