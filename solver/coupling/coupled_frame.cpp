@@ -282,7 +282,8 @@ CoupledSceneResult solve_scene(cable::CableSolver& cable, const std::vector<Mani
       const double da = log_so3(from_hands[k].linear() * poses[k].linear().transpose()).norm();
       residual = std::max({residual, dp / settings.position_tolerance, da / settings.angle_tolerance});
     }
-    if (residual > previous_residual && residual > 1.0)
+    // (K = 0 is the plain Gauss–Seidel sweep kept for comparison: never relaxed.)
+    if (settings.exact_stiffness && residual > previous_residual && residual > 1.0)
       relaxation = std::max(0.125, 0.5 * relaxation);
     else if (residual < 0.5 * previous_residual)
       relaxation = std::min(1.0, 2.0 * relaxation);
