@@ -131,7 +131,8 @@ private:
 };
 
 // `marionette repl [FILE]`: the session on standard input/output. Exit code 0 (quit or end of
-// input), 2 when FILE cannot be read.
+// input). A FILE that does not load (unreadable, diagnostics) is reported and leaves an empty
+// session, in which `load FILE` works.
 int repl_command(const ReplOptions& options);
 
 }  // namespace marionette::runtime

@@ -392,7 +392,7 @@ TEST(Repl, RealExecutorSessionOnTheHoseExample) {
   repl.handle("undo");
   EXPECT_EQ(motion_text(repl.sequencer()->state(), repl.sources(), ro), before);
   EXPECT_EQ(repl.sequencer()->state().frames.size(), frames);
-  EXPECT_TRUE(in_order(out.str(), {"done [2] grasp hose.handle with right_hand", "frame ", "of [4] move", "\n" + force + "\n",
+  EXPECT_TRUE(in_order(out.str(), {"done [2] grasp hose.handle with ", "done [3] grasp hose.handle with ", "frame ", "of [4] move", "\n" + force + "\n",
                                    "hose.handle: |F| = " + force, "undone: step frame"}))
       << out.str();
   // Forward again: the executor's state was restored, so the frame is computed again bit for bit.
