@@ -909,15 +909,7 @@ NextResult AssemblyExecutor::Impl::solve_once(const Step& step, Frame& frame, bo
       // short one gave large rotations, over which the linearised cable torque is poor and the
       // fixed point iteration stalls).
       const double lever = 0.5;
-      if (hold.free_axis && freedom != posture::RotationFreedom::none) {
-        // Free about an axis through the clip: the clip point and a point 10 cm along the axis are
-        // guided (within the path tolerance, or 0.2 mm), so the hand turns about that axis while the
-        // clip stays put.
-        const Isometry3d g2c = c2g.inverse();
-        const double tol = moved && step.tolerance > 0 && holder_count == 1 ? step.tolerance : 2e-4;
-        for (const Vector3d& o : {Vector3d(0, 0, 0), Vector3d(lever * ev(*hold.free_axis))})
-          p.guided_points.push_back({"clip", grip_frame(h), g2c * o, clip_rt * o, tol});
-      } else if (moved && step.tolerance > 0 && holder_count == 1) {
+      if (moved && step.tolerance > 0 && holder_count == 1 && freedom == posture::RotationFreedom::none) {
         // The clip may deviate from the path by the tolerance: its point and two axis points are guided.
         const Isometry3d g2c = c2g.inverse();
         for (const Vector3d& o : {Vector3d(0, 0, 0), Vector3d(lever, 0, 0), Vector3d(0, 0, lever)})
