@@ -483,12 +483,19 @@ private:
         return;
       }
       const std::size_t start = pos_;
+      const std::size_t built = out.size();
       try {
         ast::StmtPtr s = statement(ctx);
         if (s) out.push_back(std::move(s));
         end_of_statement();
       } catch (const ParseError&) {
-        if (salvaged_) out.push_back(std::move(salvaged_));
+        if (salvaged_) {
+          out.push_back(std::move(salvaged_));
+        } else if (out.size() > built) {
+          // Trailing junk after a `let` (`let a = 3 inch`): its value is not what was meant, so
+          // the name stays bound without one (no cascade from the wrong value's type).
+          if (auto* l = out.back()->as<ast::Let>()) l->value = nullptr;
+        }
         implicit_end_ = false;
         synchronize();
         if (pos_ == start && tokens_[pos_].kind != TK::end_of_file && tokens_[pos_].kind != TK::rbrace) ++pos_;

@@ -681,6 +681,8 @@ TEST(ParserErrors, UnknownUnits) {
   EXPECT_THAT(errs("let x = 2 m^100"), ElementsAre("1:13 syntax: unit exponent '100' is too large (at most 99)"));
   // A name right after a number can only be meant as its unit, even without a close match.
   EXPECT_THAT(errs("let a = 3 inch"), ElementsAre("1:11 unknown-unit: unknown unit 'inch'"));
+  // The `let` stays, without its (wrong) value: the checker binds `a` with the error type.
+  EXPECT_EQ(to_sexpr(*parse_text("let a = 3 inch\nlet b = a")->script), "(let a <error>)\n(let b a)\n");
   EXPECT_THAT(errs("task t {\n  wait 2 sec\n}"), ElementsAre("2:10 unknown-unit: unknown unit 'sec'"));
   EXPECT_THAT(errs("print max(3 inch, 2)"), ElementsAre("1:13 unknown-unit: unknown unit 'inch'"));
   // ... but not a word that is (close to) a contextual word of the statement.
