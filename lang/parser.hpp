@@ -33,7 +33,7 @@ struct ParseOptions {
 // Parses one file. Never throws; syntax errors go to `diagnostics` (recovering at statement
 // boundaries so that many are reported). Always returns a Script (possibly partial: a statement
 // that could not be built is left out, except a `let` that failed after its name, which is kept
-// with a null value; one with only trailing junk is kept). Ranges of the tree
+// with a null value; one with only trailing junk is kept, a `let` then also with a null value). Ranges of the tree
 // are in `file` (SourceRange::file == file.id()); its tree height is at most kMaxNestingDepth.
 std::unique_ptr<ast::Script> parse(const SourceFile& file, DiagnosticEngine& diagnostics,
                                    const ParseOptions& options = {});
