@@ -2,3 +2,4 @@
 include(${CMAKE_CURRENT_SOURCE_DIR}/cable.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/manikin.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/posture.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/runtime.cmake OPTIONAL)

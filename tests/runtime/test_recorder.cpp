@@ -254,10 +254,8 @@ TEST(RunCommand, ExitCodesOutputsAndSummaries) {
 
   // Unreadable script: 2.
   EXPECT_EQ(run_file(dir / "missing.task", quiet, &ex).code, 2);
-  // Default executor (no solvers linked yet): an instruction fails with the reason.
-  r = run_file(script_file, RunOptions{}, nullptr);
-  EXPECT_EQ(r.code, 70);
-  EXPECT_THAT(r.err, HasSubstr("no solver executor is linked"));
+  // The default executor is the coupled cable + posture executor (test_coupling runs scripts with it).
+  EXPECT_EQ(make_default_executor(MARIONETTE_STDLIB_DIR)->name(), "coupled (cable + posture)");
 }
 
 // The joint names of the default manikin (stdlib/manikin/manikin.json), so that the examples'
