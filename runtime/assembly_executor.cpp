@@ -615,6 +615,18 @@ BeginResult AssemblyExecutor::begin(const Operation& operation, const ExecutionC
         using T = std::decay_t<decltype(k)>;
         if constexpr (std::is_same_v<T, GraspOp>) {
           if (std::string e = check_clip(k.clip); !e.empty()) return fail(e);
+          if (k.free_axis) {
+            // The hand can turn only about an axis of its grip frame, and the grip frame's axes are
+            // the clip frame's (grip_in_clip); any other axis used to leave the grip rigid without
+            // a word (workcell_tour's `free about normalize((1, 1, 0))`).
+            Hold probe;
+            probe.grip = grip_in_clip(0);
+            probe.free_axis = k.free_axis;
+            if (Impl::freedom_of(probe) == posture::RotationFreedom::none)
+              return fail("free about (" + num(k.free_axis->x, 3) + ", " + num(k.free_axis->y, 3) + ", " + num(k.free_axis->z, 3) +
+                          ") is not an axis of the clip frame: the hand can turn only about one of them (x = the cable's dir, y, or "
+                          "z = up, either sense)");
+          }
           const int m = static_cast<int>(k.hand.manikin);
           st.involved.at(static_cast<std::size_t>(m)) = 1;
           for (int h = 0; h < 2; ++h) {

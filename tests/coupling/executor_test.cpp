@@ -274,6 +274,25 @@ task t {
   EXPECT_LT((ev(frames.back()->clip(kEnd)->pose->position) - Eigen::Vector3d(0.42, -0.22, 1.04)).norm(), 2.5e-4);
 }
 
+// The grip frame's axes are the clip frame's: a `free about` axis that is none of them cannot be
+// given to the hand (it used to leave the grip rigid without a word). A runtime error at the grasp,
+// no frames; an axis along the clip frame's z in either sense is accepted.
+TEST(Executor, FreeAboutAnAxisThatIsNotAClipAxisIsARuntimeError) {
+  auto bad = run(std::string(kHeader) + R"(
+task t {
+  grasp rod.end with right_hand free about normalize((1, 1, 0))
+})");
+  EXPECT_NE(error_of(*bad).find("free about (0.707, 0.707, 0) is not an axis of the clip frame"), std::string::npos) << error_of(*bad);
+  EXPECT_TRUE(bad->state().frames.empty());
+  auto good = run(std::string(kHeader) + R"(
+task t {
+  grasp rod.end with right_hand free about normalize((0, 0, -2))
+})");
+  ASSERT_EQ(error_of(*good), "");
+  EXPECT_EQ(good->state().frames.size(), 5u);
+  EXPECT_LT((frame_pose(good->last(), "right_hand_grip").translation() - ev(good->last().clip(kEnd)->pose->position)).norm(), 2.5e-4);
+}
+
 TEST(Executor, ReleaseLetsTheManikinReturnTowardComfort) {
   auto r = run(std::string(kHeader) + R"(
 task t {
