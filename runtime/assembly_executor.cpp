@@ -1279,7 +1279,10 @@ NextResult AssemblyExecutor::Impl::solve_once(const Step& step, Frame& frame, bo
       for (const auto& inf : r.manikins[static_cast<std::size_t>(r.failed_manikin)].posture.infeasibility)
         if (m.find(inf.explanation) == std::string::npos) m += "; " + inf.explanation;
       if (nm > 1) m = "manikin " + scene->manikins[static_cast<std::size_t>(part_manikin[static_cast<std::size_t>(r.failed_manikin)])].name + ": " + m;
-      gaze_failed = any_gaze && m.find("gaze") != std::string::npos;
+      // Any posture failure with a gaze may be the gaze's: its cone row is curved, and a step that
+      // leaves the cone can end the solve "stuck at a minimum of the constraint violation" with
+      // nothing in the message that names it (family_loads with feedback off, female95's grasp).
+      gaze_failed = any_gaze;
     }
     if (cable && !r.cable.ok() && m.find("cable") == std::string::npos) m += "; cable: " + r.cable.message;
     if (step.moved) m += " (at " + num(step.parameter * 100, 3) + " % of the motion)";
