@@ -9,6 +9,7 @@
 #include <limits>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 
 #include "solver/manikin/kinematics.hpp"
 #include "solver/posture/qp_solver.hpp"
@@ -79,7 +80,8 @@ void add_guided_curvature(PostureEvaluator& ev, const Eigen::VectorXd& lambda, m
 
 // The SQP of both modes. least_violation: objective ε f + Σ w c² over the soft rows (w > 0),
 // rows with w < 0 kept as hard equalities, rows with w == 0 dropped.
-OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::VectorXd* row_weights, double epsilon) {
+OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::VectorXd* row_weights, double epsilon,
+                     const SqpOptions& options) {
   const SolverSettings& settings = ev.problem().settings;
   const bool lv = row_weights != nullptr;
   const int n = ev.variables();
@@ -119,6 +121,24 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
   Eigen::VectorXd lambda_in;  // inequality multipliers of the last QP step (not restoration)
   manikin::Matrix6Xd frame_J(6, ev.model().dof());
   Eigen::Matrix3Xd point_J(3, ev.model().dof());
+  // Damped-BFGS correction S of the Gauss–Newton model (Powell's damping; Nocedal & Wright
+  // §18.3, structured as in Dennis–Gay–Welsch): the model is B = H_GN(z) + S, S is updated so
+  // that B after the update meets the secant condition B s = ỹ of the Lagrangian's gradient,
+  // s the accepted step, y = ∇L(z + s, λ) − ∇L(z, λ) with the multipliers λ of the QP that gave
+  // the step. The Gauss–Newton part is recomputed exactly at every iterate; S carries only what
+  // it leaves out: Σ λ ∇²c of the equalities and inequalities (the balance rows are bilinear in
+  // the joint angles and the contact forces, the COM moment and the hand loads' moments curved
+  // in q) and the residuals' second derivatives. Not in least-violation mode (its objective
+  // has no multipliers of those rows) and not after a restoration step.
+  bool quasi_newton = options.quasi_newton && !lv;
+
+  Eigen::MatrixXd S, B;
+  Eigen::VectorXd z_old(n), qn_s(n), qn_y(n), Bs(n), y_damped(n), g_prev(n), lambda_eq_step, lambda_in_step;
+  Eigen::MatrixXd A_eq_prev, A_in_prev;
+  Eigen::LLT<Eigen::MatrixXd> qn_llt;
+  bool qn_pending = false;  // an accepted QP step whose (s, y) is not yet in S
+  bool qn_deferred = false;  // far from feasible: no correction until the constraints are met
+  if (quasi_newton) S.setZero(n, n);
 
   const auto gather_hard = [&]() {
     if (all_hard) {
@@ -162,6 +182,12 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
     return out;
   }
   ++out.evaluations;
+  // A cold start (the L1 violation of the start above 1 in scaled units, e.g. neutral standing
+  // with the hands 0.4 m from their targets: 3.9) or a restoration step defers the correction until
+  // an iterate meets the constraints: curvature learnt on the long early steps made the later ones
+  // fail the line search (from neutral, two hand targets: 87 iterations with it, 15 without;
+  // deferred: 17).
+  if (quasi_newton && violation() > 1.0) qn_deferred = true;
   const int max_iterations = settings.max_iterations;
   for (int it = 0; it < max_iterations; ++it) {
     if (budget.exceeded()) {
@@ -181,6 +207,46 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
       g.noalias() += 2.0 * ev.equality_jacobian.transpose() * soft.cwiseProduct(ev.equality);
     }
     add_guided_curvature(ev, lambda_in, frame_J, point_J, H);
+    if (quasi_newton) {
+      if (qn_pending) {
+        qn_pending = false;
+        B = H + S;
+        Bs.noalias() = B * qn_s;
+        const double sBs = qn_s.dot(Bs);
+        const double sy = qn_s.dot(qn_y);
+        // Powell: keep sᵀỹ >= 0.2 sᵀBs, so that the update keeps B positive definite.
+        const double theta = sy >= 0.2 * sBs ? 1.0 : 0.8 * sBs / (sBs - sy);
+        y_damped = theta * qn_y + (1.0 - theta) * Bs;
+        const double sy_damped = qn_s.dot(y_damped);
+        if (sBs > 1e-14 * qn_s.squaredNorm() * std::max(1.0, B.diagonal().cwiseAbs().maxCoeff()) && sy_damped > 0.0) {
+          B.noalias() -= (Bs / sBs) * Bs.transpose();
+          B.noalias() += (y_damped / sy_damped) * y_damped.transpose();
+          S = B - H;
+          ++out.quasi_newton_updates;
+        }
+      }
+      if (out.quasi_newton_updates > 0) {
+        // The Gauss–Newton part moved with z: H_GN(z) + S + μI (the QP's matrix; H_GN is only
+        // semi-definite, the damping μ makes it definite) may have lost definiteness. Then the
+        // correction is dropped (pure Gauss–Newton again, accumulated anew).
+        B = H + S;
+        B.diagonal().array() += damping;
+        qn_llt.compute(B);
+        if (qn_llt.info() != Eigen::Success) {
+          S.setZero();
+          ++out.quasi_newton_resets;
+        } else {
+          H += S;
+          if (options.check_hessian) {
+            Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(B, Eigen::EigenvaluesOnly);
+            out.min_model_eigenvalue = std::min(out.min_model_eigenvalue, eig.eigenvalues()[0]);
+          }
+        }
+      }
+      g_prev = ev.gradient;
+      A_eq_prev = ev.equality_jacobian;
+      A_in_prev = ev.inequality_jacobian;
+    }
     H.diagonal().array() += damping;
     lo = (ev.lower_bounds() - z).cwiseMax(-trust);
     hi = (ev.upper_bounds() - z).cwiseMin(trust);
@@ -214,6 +280,12 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
       status = qp.solve(Hr, gr, no_rows, no_values, ev.inequality_jacobian, b_elastic, lo, hi, d);
       restoration = true;
       ++out.restoration_steps;
+      if (quasi_newton) {
+        qn_deferred = true;
+        qn_pending = false;
+        S.setZero();
+      }
+
     }
     if (status != QpStatus::optimal) {
       if (trace) {
@@ -230,6 +302,10 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
       break;
     }
     if (!restoration) lambda_in = qp.inequality_multipliers();
+    if (quasi_newton && !restoration) {
+      lambda_eq_step = qp.equality_multipliers();
+      lambda_in_step = qp.inequality_multipliers();
+    }
     out.inequality_multipliers = qp.inequality_multipliers();
     out.bound_multipliers = qp.bound_multipliers();
     double lambda_max = 0.0;
@@ -314,7 +390,23 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
       // No decrease along the QP direction: more damping (a shorter, steeper step) next time.
       ev.evaluate(z, true);
       ++out.evaluations;
+      // Stationary within tolerance: at a point that meets the constraints within their
+      // tolerances, a rejected QP step that is no descent of the merit and changes the cost by
+      // less than the optimality tolerance only moves a within-tolerance inequality onto its exact
+      // boundary (which the merit's dead band does not reward). More damping would only shorten it:
+      // measured on wiring_harness' support frame, 12 rejected iterations up to damping 1e6, then
+      // "line search failed" at this same feasible point.
+      if (!restoration && slope >= 0.0 && hard_feasible() &&
+          std::abs(g.dot(d)) <= settings.optimality_tolerance * std::max(1.0, std::abs(f0))) {
+        if (trace) std::fprintf(stderr, "sqp it %d stationary: slope %.3e g.d %.3e f %.9g\n", it, slope, g.dot(d), f0);
+        out.converged = true;
+        break;
+      }
       damping = std::max(10.0 * damping, 1e-4);
+      if (quasi_newton && !S.isZero(0.0)) {
+        S.setZero();  // the corrected model was trusted too far: Gauss–Newton, accumulated anew
+        ++out.quasi_newton_resets;
+      }
       if (damping > 1e6) {
         out.note = restoration ? "no step reduces the constraint violation" : "line search failed";
         out.qp_infeasible = restoration;
@@ -323,14 +415,30 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
       continue;
     }
     const double step = (z_trial - z).cwiseAbs().maxCoeff();
+    if (quasi_newton) z_old = z;
     z = z_trial;
     if (!ev.evaluate(z, true)) {
       out.note = "manikin evaluation failed";
       break;
     }
     ++out.evaluations;
+    if (qn_deferred && hard_feasible()) qn_deferred = false;
+    if (quasi_newton && !restoration && !qn_deferred) {
+      // y = ∇L(z + s) − ∇L(z) at the step's multipliers, ∇L = ∇f − A_eqᵀ λ_eq − A_inᵀ λ_in
+      // (the bounds are linear: no curvature).
+      qn_s = z - z_old;
+      qn_y = ev.gradient - g_prev;
+      if (lambda_eq_step.size() == ev.equalities()) qn_y.noalias() -= (ev.equality_jacobian - A_eq_prev).transpose() * lambda_eq_step;
+      if (lambda_in_step.size() == ev.inequalities()) qn_y.noalias() -= (ev.inequality_jacobian - A_in_prev).transpose() * lambda_in_step;
+      qn_pending = true;
+    }
     // Levenberg–Marquardt-like: a step the line search had to cut means the Gauss–Newton model
     // was trusted too far (large residuals, curvature of the constraints).
+    // A step the line search had to cut also drops the correction (accumulated anew from here).
+    if (quasi_newton && alpha < 0.25 && !S.isZero(0.0)) {
+      S.setZero();
+      ++out.quasi_newton_resets;
+    }
     if (alpha < 0.25)
       damping = std::min(1e3, std::max(10.0 * damping, 1e-6));
     else if (alpha == 1.0)
@@ -438,11 +546,20 @@ bool feasible(const PostureEvaluator& ev, const Eigen::VectorXd& eq_tol, const E
   return ok;
 }
 
-OptimizerOutcome run_sqp(PostureEvaluator& evaluator, Eigen::VectorXd& z) { return sqp(evaluator, z, nullptr, 1.0); }
+OptimizerOutcome run_sqp(PostureEvaluator& evaluator, Eigen::VectorXd& z) {
+  static const bool quasi_newton = std::getenv("MARIONETTE_POSTURE_QUASI_NEWTON") != nullptr;
+  SqpOptions options;
+  options.quasi_newton = quasi_newton;
+  return sqp(evaluator, z, nullptr, 1.0, options);
+}
+
+OptimizerOutcome run_sqp(PostureEvaluator& evaluator, Eigen::VectorXd& z, const SqpOptions& options) {
+  return sqp(evaluator, z, nullptr, 1.0, options);
+}
 
 OptimizerOutcome run_least_violation(PostureEvaluator& evaluator, Eigen::VectorXd& z,
                                      const Eigen::VectorXd& row_weights, double comfort_weight) {
-  return sqp(evaluator, z, &row_weights, comfort_weight);
+  return sqp(evaluator, z, &row_weights, comfort_weight, SqpOptions{});
 }
 
 OptimizerOutcome run_slsqp(PostureEvaluator& ev, Eigen::VectorXd& z) {

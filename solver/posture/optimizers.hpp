@@ -2,6 +2,7 @@
 // explains an infeasible problem.
 #pragma once
 
+#include <limits>
 #include <string>
 
 #include <Eigen/Core>
@@ -18,7 +19,12 @@ struct OptimizerOutcome {
   int iterations = 0;
   int evaluations = 0;
   int restoration_steps = 0;
-  int second_order_corrections = 0;  // steps accepted after a second-order correction  // elastic steps taken because a linearisation was infeasible
+  int second_order_corrections = 0;  // steps accepted after a second-order correction
+  int quasi_newton_updates = 0;      // damped-BFGS corrections of the Hessian model made
+  int quasi_newton_resets = 0;       // corrections dropped (model not positive definite, or a cut step)
+  // With SqpOptions::check_hessian: the smallest eigenvalue of the corrected model over the solve
+  // (Gauss–Newton part + correction + Levenberg damping, the QP's matrix); +inf when never corrected.
+  double min_model_eigenvalue = std::numeric_limits<double>::infinity();
   std::string note;
   // Multipliers of the last QP (>= 0): which inequalities and bounds hold the solution back.
   Eigen::VectorXd inequality_multipliers;
@@ -32,8 +38,20 @@ Eigen::VectorXd inequality_tolerances(const PostureEvaluator& evaluator);
 bool feasible(const PostureEvaluator& evaluator, const Eigen::VectorXd& eq_tol, const Eigen::VectorXd& in_tol,
               double* worst_equality = nullptr, double* worst_inequality = nullptr);
 
-// Eigen SQP, Gauss–Newton Hessian. z is the start (clamped into the bounds) and the result.
+struct SqpOptions {
+  // Correct the Gauss–Newton model by damped BFGS on the Lagrangian's gradient (the curvature of
+  // the constraints, e.g. the bilinear balance rows, that Gauss–Newton leaves out). Off by default
+  // (not adopted yet: see docs/solver-posture.md — it halves the push frames' iterations but took
+  // one sliding_ring frame into a basin of 6x the comfort); run_sqp(ev, z) uses it when
+  // MARIONETTE_POSTURE_QUASI_NEWTON=1 is set (for measurements).
+  bool quasi_newton = false;
+  bool check_hessian = false;  // record min_model_eigenvalue (an eigen-decomposition per update)
+};
+
+// Eigen SQP, Gauss–Newton Hessian (optionally with a damped-BFGS correction). z is the start
+// (clamped into the bounds) and the result.
 OptimizerOutcome run_sqp(PostureEvaluator& evaluator, Eigen::VectorXd& z);
+OptimizerOutcome run_sqp(PostureEvaluator& evaluator, Eigen::VectorXd& z, const SqpOptions& options);
 // NLopt SLSQP through the C API; the result is re-checked for feasibility (nlopt#552).
 OptimizerOutcome run_slsqp(PostureEvaluator& evaluator, Eigen::VectorXd& z);
 // minimise Σ w_r c_r(z)² + ε·cost subject to the inequalities and bounds (SQP iterations).

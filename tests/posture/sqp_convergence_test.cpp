@@ -1,0 +1,180 @@
+// The SQP's damped-BFGS correction of the Gauss–Newton Hessian: it must reach the optimum the pure
+// Gauss–Newton model reaches (same cost, constraints as tight, KKT of the returned point), keep the
+// model positive definite, and need fewer iterations on a warm-started solve under a hand load
+// (the runtime's push frames: balance rows bilinear in the joint angles and the contact forces).
+#include <gtest/gtest.h>
+
+#include <Eigen/LU>
+
+#include "posture_test_support.hpp"
+#include "solver/posture/optimizers.hpp"
+#include "solver/posture/posture_evaluator.hpp"
+
+namespace mp = marionette::posture;
+namespace mm = marionette::manikin;
+using namespace marionette::posture::testing;
+
+namespace {
+
+struct SqpRun {
+  mp::detail::OptimizerOutcome outcome;
+  Eigen::VectorXd z;
+  double cost = 0.0;
+  double worst_equality = 0.0;    // scaled units
+  double worst_inequality = 0.0;  // scaled units, violation >= 0
+  double kkt = 0.0;  // |projected gradient| / |gradient| over the active rows' tangent space
+};
+
+// One SQP solve of `p` through the evaluator, from `start` (empty: neutral at the feet).
+SqpRun run(const mp::PostureProblem& p, const mp::PostureResult* start, bool quasi_newton) {
+  const mm::ManikinModel& m = default_manikin();
+  auto compiled = mp::detail::PostureEvaluator::compile(m, p);
+  EXPECT_TRUE(compiled.has_value());
+  mp::detail::PostureEvaluator ev(m, std::move(compiled.value()));
+  Eigen::VectorXd q0 = m.neutral_configuration();
+  if (start != nullptr) {
+    q0 = start->configuration;
+  } else {
+    // As PostureSolver::solve: neutral standing at the fixed feet's centroid.
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+    int fixed = 0;
+    for (const mp::FootContact& f : p.feet)
+      if (!f.sliding) {
+        centre += Eigen::Vector3d(f.x, f.y, f.floor_height);
+        ++fixed;
+      }
+    if (fixed > 0) centre /= fixed;
+    mm::place_standing(m, q0, centre, 0.0);
+  }
+  ev.set_previous_configuration(q0);
+  Eigen::VectorXd contact0 = start != nullptr ? start->contact_variables : Eigen::VectorXd();
+  if (contact0.size() != ev.contact_variable_count()) contact0 = ev.default_contact_variables(q0);
+  SqpRun r;
+  ev.to_scaled(q0, contact0, r.z);
+  mp::detail::SqpOptions options;
+  options.quasi_newton = quasi_newton;
+  options.check_hessian = true;
+  r.outcome = mp::detail::run_sqp(ev, r.z, options);
+  EXPECT_TRUE(ev.evaluate(r.z, true));
+  r.cost = ev.cost;
+  const Eigen::VectorXd eq_tol = mp::detail::equality_tolerances(ev), in_tol = mp::detail::inequality_tolerances(ev);
+  mp::detail::feasible(ev, eq_tol, in_tol, &r.worst_equality, &r.worst_inequality);
+  // KKT: the cost gradient has no component along the tangent space of the active rows (every
+  // equality, the inequalities within 10 tolerances of zero, the bounds at their limit).
+  std::vector<Eigen::RowVectorXd> active;
+  for (int i = 0; i < ev.equalities(); ++i) active.push_back(ev.equality_jacobian.row(i));
+  for (int i = 0; i < ev.inequalities(); ++i)
+    if (ev.inequality[i] < 10.0 * in_tol[i]) active.push_back(ev.inequality_jacobian.row(i));
+  for (int i = 0; i < ev.variables(); ++i)
+    if (r.z[i] - ev.lower_bounds()[i] < 1e-9 || ev.upper_bounds()[i] - r.z[i] < 1e-9)
+      active.push_back(Eigen::RowVectorXd::Unit(ev.variables(), i));
+  Eigen::MatrixXd A(static_cast<Eigen::Index>(active.size()), ev.variables());
+  for (std::size_t i = 0; i < active.size(); ++i) A.row(static_cast<Eigen::Index>(i)) = active[i];
+  const Eigen::MatrixXd N = A.fullPivLu().kernel();
+  Eigen::MatrixXd Q = N;  // orthonormal basis of the tangent space
+  if (N.cols() > 0 && N.norm() > 0.0) Q = N.householderQr().householderQ() * Eigen::MatrixXd::Identity(N.rows(), N.cols());
+  r.kkt = (Q.transpose() * ev.gradient).norm() / std::max(1e-12, ev.gradient.norm());
+  return r;
+}
+
+// Both hands on a handle 0.45 m ahead at 1.05 m, pushing it forward with `push` N in total (the
+// handle pushes back on the grips), feet sliding within 3 cm of where they stand (the runtime's
+// foot-step guided points).
+mp::PostureProblem push_problem(double push) {
+  const mm::ManikinModel& m = default_manikin();
+  mp::PostureProblem p = standing_problem(m);
+  const mm::ManikinData d = neutral_data(m);
+  for (auto& f : p.feet) {
+    f.sliding = true;
+    p.guided_points.push_back(
+        {f.label + " step", f.frame, Eigen::Vector3d::Zero(), d.frame_position[static_cast<std::size_t>(frame(m, f.frame))], 0.03});
+  }
+  add_hand_targets(m, p, 0.45, 1.05, 0.18);
+  for (const char* grip : {"right_hand_grip", "left_hand_grip"}) {
+    mp::ExternalLoad load;
+    load.label = std::string("push on ") + grip;
+    load.frame = grip;
+    load.constant.force = Eigen::Vector3d(-0.5 * push, 0.0, 0.0);
+    p.loads.push_back(load);
+  }
+  return p;
+}
+
+void expect_same_optimum(const SqpRun& gn, const SqpRun& qn) {
+  ASSERT_TRUE(gn.outcome.converged) << gn.outcome.note;
+  ASSERT_TRUE(qn.outcome.converged) << qn.outcome.note;
+  EXPECT_TRUE(qn.outcome.feasible);
+  EXPECT_NEAR(qn.cost, gn.cost, 1e-7 * std::abs(gn.cost));  // measured <= 1.1e-9
+  EXPECT_LE(qn.worst_equality, 1e-7);
+  EXPECT_LE(qn.worst_inequality, 1e-7);
+  EXPECT_LE(qn.worst_equality, 1e-7);
+  EXPECT_LE(qn.kkt, std::max(10.0 * gn.kkt, 1e-3)) << "GN " << gn.kkt;
+  EXPECT_LE((qn.z - gn.z).cwiseAbs().maxCoeff(), 1e-3);  // scaled variables; measured <= 2e-4
+  std::printf("GN %d it, cost %.10g, kkt %.1e | QN %d it, cost %.10g (rel %.1e), kkt %.1e, |dz| %.1e, eq %.1e, updates %d resets %d\n",
+              gn.outcome.iterations, gn.cost, gn.kkt, qn.outcome.iterations, qn.cost, (qn.cost - gn.cost) / gn.cost, qn.kkt,
+              (qn.z - gn.z).cwiseAbs().maxCoeff(), qn.worst_equality, qn.outcome.quasi_newton_updates, qn.outcome.quasi_newton_resets);
+}
+
+}  // namespace
+
+TEST(SqpConvergence, QuasiNewtonReachesTheGaussNewtonOptimumFromNeutral) {
+  const mm::ManikinModel& m = default_manikin();
+  mp::PostureProblem p = standing_problem(m);
+  add_hand_targets(m, p, 0.40, 1.05, 0.18);
+  const SqpRun gn = run(p, nullptr, false), qn = run(p, nullptr, true);
+  expect_same_optimum(gn, qn);
+  EXPECT_GT(qn.outcome.quasi_newton_updates, 0);
+  EXPECT_EQ(gn.outcome.quasi_newton_updates, 0);
+  // Neutral standing is a cold start (hands 0.4 m from their targets, start violation 3.9): the
+  // correction waits until the constraints are met. Without that wait it needed 87 iterations
+  // (steps cut after it learnt curvature on the long early steps); with it 17.
+  EXPECT_LE(qn.outcome.iterations, gn.outcome.iterations + 5);
+}
+
+TEST(SqpConvergence, QuasiNewtonReachesTheGaussNewtonOptimumUnderAPush) {
+  for (double push : {0.0, 80.0, 160.0}) {
+    SCOPED_TRACE(push);
+    const mp::PostureProblem p = push_problem(push);
+    const SqpRun gn = run(p, nullptr, false), qn = run(p, nullptr, true);
+    expect_same_optimum(gn, qn);
+  }
+}
+
+TEST(SqpConvergence, TheCorrectedModelStaysPositiveDefinite) {
+  mp::PostureSolver solver(default_manikin());
+  const mp::PostureResult previous = solver.solve(push_problem(100.0));
+  ASSERT_TRUE(previous.ok()) << previous.message;
+  const SqpRun qn = run(push_problem(160.0), &previous, true);
+  ASSERT_GT(qn.outcome.quasi_newton_updates, 3);
+  // The smallest eigenvalue of H_GN + S + μI (the QP's matrix), over every iteration that used the
+  // correction (an indefinite sum is dropped, counted as a reset, never used).
+  EXPECT_GT(qn.outcome.min_model_eigenvalue, 0.0);
+  EXPECT_LT(qn.outcome.min_model_eigenvalue, std::numeric_limits<double>::infinity());
+}
+
+// The runtime's push frames: the solution at 120 N, the push raised to 140 N, warm start. The
+// Gauss–Newton model lacks the balance rows' curvature (moments of the contact forces and of the
+// hand loads, bilinear in q and f): its steps are cut and the tail converges linearly.
+TEST(SqpConvergence, WarmStartUnderAGrowingPushNeedsFewerIterations) {
+  mp::PostureSolver solver(default_manikin());
+  const mp::PostureResult previous = solver.solve(push_problem(120.0));
+  ASSERT_TRUE(previous.ok()) << previous.message;
+  const mp::PostureProblem next = push_problem(140.0);
+  const SqpRun gn = run(next, &previous, false), qn = run(next, &previous, true);
+  expect_same_optimum(gn, qn);
+  EXPECT_LT(qn.outcome.iterations, gn.outcome.iterations);
+  EXPECT_LE(qn.outcome.iterations, 30);  // measured 22 (Gauss–Newton: 58)
+  std::printf("warm start 120 -> 140 N: Gauss-Newton %d iterations, quasi-Newton %d (%d updates, %d resets)\n",
+              gn.outcome.iterations, qn.outcome.iterations, qn.outcome.quasi_newton_updates, qn.outcome.quasi_newton_resets);
+}
+
+TEST(SqpConvergence, SameStartSameIterates) {
+  const mp::PostureProblem p = push_problem(160.0);
+  mp::PostureSolver solver(default_manikin());
+  const mp::PostureResult previous = solver.solve(push_problem(120.0));
+  const SqpRun a = run(p, &previous, true), b = run(p, &previous, true);
+  EXPECT_GT(a.outcome.quasi_newton_updates, 0);
+  EXPECT_EQ(a.outcome.iterations, b.outcome.iterations);
+  EXPECT_EQ(a.outcome.quasi_newton_updates, b.outcome.quasi_newton_updates);
+  EXPECT_TRUE(a.z == b.z);  // bitwise
+}
