@@ -51,7 +51,6 @@ Pose pose_with_direction(const Eigen::Vector3d& position, const Eigen::Vector3d&
 }
 
 Result<CableModel> CableModel::create(NetworkSpec spec) {
-  CableModel m;
   if (!finite(spec.gravity)) return CableError{"gravity vector is not finite"};
   const int ncables = static_cast<int>(spec.cables.size());
   const int nclips = static_cast<int>(spec.clips.size());
@@ -132,6 +131,16 @@ Result<CableModel> CableModel::create(NetworkSpec spec) {
         return CableError{cable_label(spec, k) + " is not held by any prescribed clip or group (it would fall freely)"};
   }
 
+  return mesh(std::move(spec));
+}
+
+Result<CableModel> CableModel::mesh(NetworkSpec spec) {
+  CableModel m;
+  const int ncables = static_cast<int>(spec.cables.size());
+  const int nclips = static_cast<int>(spec.clips.size());
+  std::vector<double> cable_length(ncables, 0.0);
+  for (int k = 0; k < ncables; ++k)
+    for (const auto& seg : spec.cables[k].segments) cable_length[k] += seg.length;
   // Mesh: special points per cable, intervals with near-uniform elements.
   m.clip_nodes_.assign(nclips, -1);
   m.clip_points_.assign(nclips, -1);

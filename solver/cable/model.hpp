@@ -121,6 +121,10 @@ class CableModel {
   [[nodiscard]] int group_index(const std::string& name) const;
 
  private:
+  friend class CableSolver;  // meshes the connected components of a validated network
+  /// The mesh of an already validated (and normalised) network: create() without validation.
+  static Result<CableModel> mesh(NetworkSpec spec);
+
   NetworkSpec spec_;
   std::vector<CableMesh> cables_;
   std::vector<MeshInterval> intervals_;

@@ -478,7 +478,74 @@ bool CableSolver::Impl::solve_cold(SolveReport& total) {
   return false;
 }
 
+namespace {
+bool same_options(const SolveOptions& a, const SolveOptions& b) {
+  return a.max_iterations == b.max_iterations && a.max_cold_iterations == b.max_cold_iterations &&
+         a.relative_tolerance == b.relative_tolerance && a.max_substep_depth == b.max_substep_depth &&
+         a.estimate_smallest_eigenvalue == b.estimate_smallest_eigenvalue &&
+         a.eigenvalue_iterations == b.eigenvalue_iterations && a.max_strain == b.max_strain &&
+         a.independent_components == b.independent_components;
+}
+}  // namespace
+
+bool CableSolver::Impl::unchanged_since_solve() const {
+  // The last solve converged, nothing moved the state since, and the prescribed poses (as the
+  // caller set them, bit for bit) and options are those it was solved for: solving again would
+  // start from the equilibrium and stop at Newton iteration 0 with the same residual, wrenches,
+  // factorisation and inertia, so it is not done.
+  if (!have_converged || state_touched || report.status != SolveStatus::Converged) return false;
+  if (!same_options(options, solved_options) || solved_target_P.size() != target_P.size()) return false;
+  for (size_t b = 0; b < bodies.size(); ++b) {
+    if (!bodies[b].prescribed) continue;
+    if (target_P[b] != solved_target_P[b] || target_R[b].coeffs() != solved_target_R[b].coeffs()) return false;
+  }
+  return true;
+}
+
+namespace {
+/// The fields a Snapshot keeps, copied between an Impl and a Snapshot (same names in both).
+template <class To, class From>
+void copy_solve_record(To& to, const From& from) {
+  to.cur = from.cur;
+  to.have_converged = from.have_converged;
+  to.converged_P = from.converged_P;
+  to.converged_R = from.converged_R;
+  to.solved_target_P = from.solved_target_P;
+  to.solved_target_R = from.solved_target_R;
+  to.solved_options = from.solved_options;
+  to.report = from.report;
+  to.last_mu = from.last_mu;
+  to.state_touched = from.state_touched;
+}
+}  // namespace
+
+CableSolver::Impl::Snapshot CableSolver::Impl::snapshot() const {
+  Snapshot s;
+  copy_solve_record(s, *this);
+  return s;
+}
+
+void CableSolver::Impl::restore(const Snapshot& s) {
+  // The state before the solve that is undone, its outputs re-evaluated there (as after a failed
+  // solve); the targets stay pending.
+  copy_solve_record(*this, s);
+  gravity_scale = 1.0;
+  K_cached = false;
+  assemble(cur);
+  factor_valid = false;
+  if (have_converged && nf > 0) {
+    ldlt.factorize(H);
+    factor_valid = ldlt.info() == Eigen::Success;
+  }
+}
+
 SolveReport CableSolver::Impl::solve_with_substeps() {
+  if (unchanged_since_solve()) {
+    report.iterations = 0;
+    report.substeps = 1;
+    return report;
+  }
+  K_cached = false;
   SolveReport total;
   total.substeps = 0;
   if (auto err = check_reach()) {
@@ -531,6 +598,56 @@ SolveReport CableSolver::Impl::solve_with_substeps() {
     have_converged = true;
     converged_P = cur.P;
     converged_R = cur.R;
+    solved_target_P = target_P;
+    solved_target_R = target_R;
+    solved_options = options;
+    state_touched = false;
+  }
+  report = total;
+  return total;
+}
+
+SolveReport CableSolver::Impl::solve_parts() {
+  // Part after part in index order; the first failure undoes the parts solved before it in this
+  // call (the whole network keeps its last equilibrium, as a single solve would) and the later
+  // parts are not attempted (their targets stay pending).
+  SolveReport total;
+  total.status = SolveStatus::Converged;
+  total.substeps = 0;
+  total.negative_eigenvalues = 0;
+  total.stable = true;
+  bool first_eigenvalue = true;
+  std::vector<std::optional<Snapshot>> before(parts.size());
+  for (size_t p = 0; p < parts.size(); ++p) {
+    Impl& part = *parts[p].impl_;
+    part.options = options;
+    if (!part.unchanged_since_solve()) before[p] = part.snapshot();
+    const SolveReport r = part.solve_with_substeps();
+    total.iterations += r.iterations;
+    if (!r.ok()) {
+      total.status = r.status;
+      total.message = r.message;
+      total.substeps = std::max(total.substeps, r.substeps);
+      total.residual = std::max(total.residual, r.residual);
+      total.max_strain = std::max(total.max_strain, r.max_strain);
+      total.negative_eigenvalues = r.negative_eigenvalues;
+      total.stable = false;
+      for (size_t q = 0; q < p; ++q)
+        if (before[q]) parts[q].impl_->restore(*before[q]);
+      report = total;
+      return total;
+    }
+    total.substeps = std::max(total.substeps, r.substeps);
+    total.residual = std::max(total.residual, r.residual);
+    total.energy += r.energy;
+    if (total.negative_eigenvalues >= 0) total.negative_eigenvalues = r.negative_eigenvalues < 0 ? -1 : total.negative_eigenvalues + r.negative_eigenvalues;
+    total.neutral_modes += r.neutral_modes;
+    total.stable = total.stable && r.stable;
+    if (part.nf > 0 && (first_eigenvalue || r.smallest_eigenvalue < total.smallest_eigenvalue)) {
+      total.smallest_eigenvalue = r.smallest_eigenvalue;
+      first_eigenvalue = false;
+    }
+    total.max_strain = std::max(total.max_strain, r.max_strain);
   }
   report = total;
   return total;
@@ -547,6 +664,8 @@ void CableSolver::Impl::perturb(double amplitude) {
       cur.x[n] += amplitude * std::sin(3.14159265358979 * u) * dir;
     }
   factor_valid = false;
+  state_touched = true;
+  K_cached = false;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -561,6 +680,78 @@ Result<CableSolver> CableSolver::create(CableModel model, SolveOptions options) 
   auto impl = std::make_unique<Impl>();
   impl->model = std::move(model);
   impl->options = options;
+  if (options.independent_components) {
+    // Connected components: cables joined by the clip groups they share (a standalone clip holds
+    // one cable only). Numbered by their first cable; cables, clips and groups keep their order.
+    const NetworkSpec& spec = impl->model.spec();
+    const int ncables = static_cast<int>(spec.cables.size());
+    const int ngroups = static_cast<int>(spec.groups.size());
+    std::vector<int> parent(ncables + ngroups);
+    for (size_t i = 0; i < parent.size(); ++i) parent[i] = static_cast<int>(i);
+    auto find = [&](int a) {
+      while (parent[a] != a) a = parent[a] = parent[parent[a]];
+      return a;
+    };
+    for (const ClipSpec& c : spec.clips)
+      if (c.group >= 0) parent[find(ncables + c.group)] = find(c.cable);
+    std::vector<int> root_part(ncables + ngroups, -1);
+    Impl& im = *impl;
+    im.cable_part.assign(ncables, -1);
+    im.cable_local.assign(ncables, -1);
+    std::vector<NetworkSpec> sub;
+    for (int k = 0; k < ncables; ++k) {
+      int& part = root_part[find(k)];
+      if (part < 0) {
+        part = static_cast<int>(sub.size());
+        sub.emplace_back();
+        sub.back().gravity = spec.gravity;
+      }
+      im.cable_part[k] = part;
+      im.cable_local[k] = static_cast<int>(sub[part].cables.size());
+      sub[part].cables.push_back(spec.cables[k]);
+    }
+    if (sub.size() > 1) {
+      im.group_part.assign(ngroups, -1);
+      im.group_local.assign(ngroups, -1);
+      for (const ClipSpec& c : spec.clips) {
+        if (c.group < 0 || im.group_part[c.group] >= 0) continue;
+        im.group_part[c.group] = im.cable_part[c.cable];
+      }
+      for (int g = 0; g < ngroups; ++g) {
+        NetworkSpec& n = sub[im.group_part[g]];
+        im.group_local[g] = static_cast<int>(n.groups.size());
+        n.groups.push_back(spec.groups[g]);
+        if (n.groups.back().name.empty()) n.groups.back().name = "#" + std::to_string(g);
+      }
+      im.clip_part.assign(spec.clips.size(), -1);
+      im.clip_local.assign(spec.clips.size(), -1);
+      for (size_t c = 0; c < spec.clips.size(); ++c) {
+        const ClipSpec& cl = spec.clips[c];
+        NetworkSpec& n = sub[im.cable_part[cl.cable]];
+        im.clip_part[c] = im.cable_part[cl.cable];
+        im.clip_local[c] = static_cast<int>(n.clips.size());
+        n.clips.push_back(cl);
+        n.clips.back().cable = im.cable_local[cl.cable];
+        if (cl.group >= 0) n.clips.back().group = im.group_local[cl.group];
+        // Messages of a part name its items as the whole network does.
+        if (cl.name.empty()) n.clips.back().name = "#" + std::to_string(c);
+      }
+      for (int k = 0; k < ncables; ++k) {
+        CableSpec& cs = sub[im.cable_part[k]].cables[im.cable_local[k]];
+        if (cs.name.empty()) cs.name = "#" + std::to_string(k);
+      }
+      for (NetworkSpec& n : sub) {
+        auto m = CableModel::mesh(std::move(n));
+        if (!m) return m.error();
+        auto part = create(std::move(m.value()), options);
+        if (!part) return part.error();
+        im.parts.push_back(std::move(part.value()));
+      }
+      return CableSolver(std::move(impl));
+    }
+    im.cable_part.clear();
+    im.cable_local.clear();
+  }
   if (auto err = impl->build()) return *err;
   impl->initial_guess(impl->cur);
   impl->trial = impl->cur;
@@ -588,23 +779,38 @@ std::optional<CableError> CableSolver::set_group_pose(int group, const Pose& pos
 }
 
 namespace {
-Result<int> handle_body(const CableSolver::Impl& im, Handle h) {
-  const NetworkSpec& spec = im.model.spec();
+std::optional<CableError> handle_error(const NetworkSpec& spec, Handle h) {
   if (h.kind == Handle::Kind::Clip) {
     if (h.index < 0 || h.index >= static_cast<int>(spec.clips.size()))
       return CableError{"clip index " + std::to_string(h.index) + " does not exist"};
-    if (im.clip_standalone_body[h.index] < 0)
+    if (spec.clips[h.index].group >= 0)
       return CableError{clip_name(spec, h.index) + " belongs to a group and is not a handle by itself"};
-    return im.clip_standalone_body[h.index];
+    return std::nullopt;
   }
   if (h.index < 0 || h.index >= static_cast<int>(spec.groups.size()))
     return CableError{"clip group index " + std::to_string(h.index) + " does not exist"};
   if (spec.groups[h.index].free) return CableError{group_name(spec, h.index) + " is free, not a prescribed handle"};
-  return im.group_body[h.index];
+  return std::nullopt;
+}
+
+Result<int> handle_body(const CableSolver::Impl& im, Handle h) {
+  if (auto e = handle_error(im.model.spec(), h)) return *e;
+  return h.kind == Handle::Kind::Clip ? im.clip_standalone_body[h.index] : im.group_body[h.index];
+}
+
+/// Part of a valid handle of a network solved in parts, and the handle within that part.
+std::pair<int, Handle> part_handle(const CableSolver::Impl& im, Handle h) {
+  if (h.kind == Handle::Kind::Clip) return {im.clip_part[h.index], Handle::clip(im.clip_local[h.index])};
+  return {im.group_part[h.index], Handle::group(im.group_local[h.index])};
 }
 }  // namespace
 
 std::optional<CableError> CableSolver::set_pose(Handle h, const Pose& pose) {
+  if (!impl_->parts.empty()) {
+    if (auto e = handle_error(impl_->model.spec(), h)) return e;
+    const auto [p, local] = part_handle(*impl_, h);
+    return impl_->parts[p].set_pose(local, pose);
+  }
   auto b = handle_body(*impl_, h);
   if (!b) return b.error();
   if (!pose.position.allFinite() || !pose.orientation.coeffs().allFinite() || pose.orientation.norm() < 1e-12)
@@ -617,14 +823,24 @@ std::optional<CableError> CableSolver::set_pose(Handle h, const Pose& pose) {
 }
 
 Pose CableSolver::pose(Handle h) const {
+  if (!impl_->parts.empty()) {
+    if (handle_error(impl_->model.spec(), h)) return Pose{};
+    const auto [p, local] = part_handle(*impl_, h);
+    return impl_->parts[p].pose(local);
+  }
   auto b = handle_body(*impl_, h);
   if (!b) return Pose{};
   return Pose{impl_->target_P[b.value()], impl_->target_R[b.value()]};
 }
 
-SolveReport CableSolver::solve() { return impl_->solve_with_substeps(); }
+SolveReport CableSolver::solve() { return impl_->parts.empty() ? impl_->solve_with_substeps() : impl_->solve_parts(); }
 
 void CableSolver::reset_state() {
+  if (!impl_->parts.empty()) {
+    for (CableSolver& p : impl_->parts) p.reset_state();
+    return;
+  }
+  impl_->K_cached = false;
   impl_->cur.P = impl_->target_P;
   impl_->cur.R = impl_->target_R;
   impl_->initial_guess(impl_->cur);
@@ -632,7 +848,10 @@ void CableSolver::reset_state() {
   impl_->factor_valid = false;
 }
 
-void CableSolver::perturb(double amplitude) { impl_->perturb(amplitude); }
+void CableSolver::perturb(double amplitude) {
+  if (impl_->parts.empty()) impl_->perturb(amplitude);
+  for (CableSolver& p : impl_->parts) p.perturb(amplitude);
+}
 
 const SolveReport& CableSolver::last_report() const { return impl_->report; }
 const CableModel& CableSolver::model() const { return impl_->model; }
@@ -641,6 +860,12 @@ SolveOptions& CableSolver::options() { return impl_->options; }
 std::vector<ClipWrench> CableSolver::clip_wrenches() const {
   const Impl& im = *impl_;
   std::vector<ClipWrench> out(im.model.spec().clips.size());
+  if (!im.parts.empty()) {
+    std::vector<std::vector<ClipWrench>> part(im.parts.size());
+    for (size_t p = 0; p < im.parts.size(); ++p) part[p] = im.parts[p].clip_wrenches();
+    for (size_t c = 0; c < out.size(); ++c) out[c] = part[im.clip_part[c]][im.clip_local[c]];
+    return out;
+  }
   for (size_t c = 0; c < out.size(); ++c) {
     const int n = im.model.clip_nodes()[c];
     out[c].point = im.cur.x[n];
@@ -652,6 +877,11 @@ std::vector<ClipWrench> CableSolver::clip_wrenches() const {
 
 ClipWrench CableSolver::handle_wrench(Handle h) const {
   ClipWrench w;
+  if (!impl_->parts.empty()) {
+    if (handle_error(impl_->model.spec(), h)) return w;
+    const auto [p, local] = part_handle(*impl_, h);
+    return impl_->parts[p].handle_wrench(local);
+  }
   auto b = handle_body(*impl_, h);
   if (!b) return w;
   const Body& body = impl_->bodies[b.value()];
@@ -665,29 +895,62 @@ Result<Eigen::MatrixXd> CableSolver::stiffness(const std::vector<Handle>& handle
   Impl& im = *impl_;
   if (im.report.status != SolveStatus::Converged)
     return CableError{"stiffness needs a converged equilibrium (last solve: " + std::string(to_string(im.report.status)) + ")"};
+  if (!im.parts.empty()) {
+    // Parts do not interact: the blocks between handles of different parts are zero, the others
+    // are those of each part's own stiffness (computed only for the parts asked for).
+    const int n = static_cast<int>(handles.size());
+    std::vector<std::pair<int, Handle>> ph;
+    for (const Handle& h : handles) {
+      if (auto e = handle_error(im.model.spec(), h)) return *e;
+      ph.push_back(part_handle(im, h));
+    }
+    Eigen::MatrixXd out = Eigen::MatrixXd::Zero(6 * n, 6 * n);
+    for (size_t p = 0; p < im.parts.size(); ++p) {
+      std::vector<int> at;
+      std::vector<Handle> local;
+      for (int i = 0; i < n; ++i)
+        if (ph[i].first == static_cast<int>(p)) {
+          at.push_back(i);
+          local.push_back(ph[i].second);
+        }
+      if (at.empty()) continue;
+      auto Kp = im.parts[p].stiffness(local);
+      if (!Kp) return Kp.error();
+      for (size_t a = 0; a < at.size(); ++a)
+        for (size_t b = 0; b < at.size(); ++b)
+          out.block<6, 6>(6 * at[a], 6 * at[b]) = Kp->block<6, 6>(6 * static_cast<int>(a), 6 * static_cast<int>(b));
+    }
+    return out;
+  }
   std::vector<int> hb;
   for (const Handle& h : handles) {
     auto b = handle_body(im, h);
     if (!b) return b.error();
     hb.push_back(b.value());
   }
-  if (im.nf > 0 && !im.factor_valid) {
-    im.assemble(im.cur);
-    im.ldlt.factorize(im.H);
-    im.factor_valid = im.ldlt.info() == Eigen::Success;
-    if (!im.factor_valid) return CableError{"the reduced Hessian at the equilibrium is singular"};
+  if (!im.K_cached) {
+    // Every prescribed body's block at once (nc right-hand sides), kept until the state moves.
+    if (im.nf > 0 && !im.factor_valid) {
+      im.assemble(im.cur);
+      im.ldlt.factorize(im.H);
+      im.factor_valid = im.ldlt.info() == Eigen::Success;
+      if (!im.factor_valid) return CableError{"the reduced Hessian at the equilibrium is singular"};
+    }
+    im.K_cache = im.Hcc;
+    Eigen::MatrixXd& K = im.K_cache;
+    if (im.nf > 0 && im.nc > 0) {
+      const Eigen::MatrixXd X = im.ldlt.solve(im.Hfc);
+      K.noalias() -= im.Hfc.transpose() * X;
+    }
+    // d(torque)/d(rotation) of the physical torque: the exp-chart Hessian minus 1/2 [tau]x.
+    for (const Body& b : im.bodies) {
+      if (!b.prescribed) continue;
+      const int i = b.dof - im.nf;
+      K.block<3, 3>(i + 3, i + 3) -= 0.5 * skew(im.grad.segment<3>(b.dof + 3));
+    }
+    im.K_cached = true;
   }
-  Eigen::MatrixXd K = im.Hcc;
-  if (im.nf > 0 && im.nc > 0) {
-    const Eigen::MatrixXd X = im.ldlt.solve(im.Hfc);
-    K.noalias() -= im.Hfc.transpose() * X;
-  }
-  // d(torque)/d(rotation) of the physical torque: the exp-chart Hessian minus 1/2 [tau]x.
-  for (const Body& b : im.bodies) {
-    if (!b.prescribed) continue;
-    const int i = b.dof - im.nf;
-    K.block<3, 3>(i + 3, i + 3) -= 0.5 * skew(im.grad.segment<3>(b.dof + 3));
-  }
+  const Eigen::MatrixXd& K = im.K_cache;
   const int n = static_cast<int>(hb.size());
   Eigen::MatrixXd out(6 * n, 6 * n);
   for (int i = 0; i < n; ++i)
@@ -700,6 +963,7 @@ CableShape CableSolver::shape(int cable) const {
   const Impl& im = *impl_;
   CableShape s;
   if (cable < 0 || cable >= static_cast<int>(im.model.cables().size())) return s;
+  if (!im.parts.empty()) return im.parts[im.cable_part[cable]].shape(im.cable_local[cable]);
   const CableMesh& cm = im.model.cables()[cable];
   for (int i = 0; i < cm.nodes; ++i) s.nodes.push_back(im.cur.x[cm.first_node + i]);
   s.arc_length.push_back(0.0);
@@ -729,12 +993,14 @@ CableShape CableSolver::shape(int cable) const {
 double CableSolver::clip_arc_length(int clip) const {
   const Impl& im = *impl_;
   if (clip < 0 || clip >= static_cast<int>(im.model.clip_points().size())) return 0.0;
+  if (!im.parts.empty()) return im.parts[im.clip_part[clip]].clip_arc_length(im.clip_local[clip]);
   return im.cur.s[im.model.clip_points()[clip]];
 }
 
 Pose CableSolver::group_pose(int group) const {
   const Impl& im = *impl_;
-  if (group < 0 || group >= static_cast<int>(im.group_body.size())) return Pose{};
+  if (group < 0 || group >= static_cast<int>(im.model.spec().groups.size())) return Pose{};
+  if (!im.parts.empty()) return im.parts[im.group_part[group]].group_pose(im.group_local[group]);
   const int b = im.group_body[group];
   return Pose{im.cur.P[b], im.cur.R[b]};
 }
@@ -743,6 +1009,10 @@ Vector3d CableSolver::total_weight() const {
   const Impl& im = *impl_;
   const Vector3d g = im.model.spec().gravity;
   Vector3d w = Vector3d::Zero();
+  if (!im.parts.empty()) {
+    for (const CableSolver& p : im.parts) w += p.total_weight();
+    return w;
+  }
   for (int e = 0; e < im.model.total_edges(); ++e)
     w += im.interval_segment(im.model.edge_interval()[e]).stiffness.linear_density * im.rest_length(im.cur, e) * g;
   for (const Body& b : im.bodies)
@@ -754,6 +1024,10 @@ Vector3d CableSolver::weight_moment() const {
   const Impl& im = *impl_;
   const Vector3d g = im.model.spec().gravity;
   Vector3d m = Vector3d::Zero();
+  if (!im.parts.empty()) {
+    for (const CableSolver& p : im.parts) m += p.weight_moment();
+    return m;
+  }
   for (const CableMesh& cm : im.model.cables())
     for (int i = 0; i < cm.edges; ++i) {
       const int e = cm.first_edge + i;
@@ -767,7 +1041,25 @@ Vector3d CableSolver::weight_moment() const {
   return m;
 }
 
-double CableSolver::energy() const { return impl_->evaluate_energy(impl_->cur); }
-int CableSolver::free_dofs() const { return impl_->nf; }
+double CableSolver::energy() const {
+  if (impl_->parts.empty()) return impl_->evaluate_energy(impl_->cur);
+  double e = 0.0;
+  for (const CableSolver& p : impl_->parts) e += p.energy();
+  return e;
+}
+int CableSolver::free_dofs() const {
+  int n = impl_->nf;
+  for (const CableSolver& p : impl_->parts) n += p.free_dofs();
+  return n;
+}
+int CableSolver::components() const { return impl_->parts.empty() ? 1 : static_cast<int>(impl_->parts.size()); }
+int CableSolver::component_of_cable(int cable) const {
+  if (cable < 0 || cable >= static_cast<int>(impl_->model.spec().cables.size())) return -1;
+  return impl_->parts.empty() ? 0 : impl_->cable_part[cable];
+}
+const SolveReport& CableSolver::component_report(int component) const {
+  if (impl_->parts.empty() || component < 0 || component >= static_cast<int>(impl_->parts.size())) return impl_->report;
+  return impl_->parts[component].last_report();
+}
 
 }  // namespace marionette::cable

@@ -33,6 +33,10 @@ struct SolveOptions {
   bool estimate_smallest_eigenvalue = true;
   int eigenvalue_iterations = 4;       ///< inverse-iteration steps for the estimate
   double max_strain = 0.1;             ///< axial strain beyond which a solution is rejected as absurd
+  /// Read by create() only: a network of several independent parts (cables not linked through a
+  /// shared clip group) is solved part by part — each its own Newton, factorisation and stiffness,
+  /// and a part whose poses did not change since its last equilibrium is not solved again.
+  bool independent_components = true;
 };
 
 struct SolveReport {
@@ -89,7 +93,9 @@ class CableSolver {
   [[nodiscard]] Pose pose(Handle handle) const;
 
   /// Equilibrium from the current state (warm start); substeps automatically on failure.
-  /// On failure the last converged state is kept.
+  /// On failure the last converged state is kept (of every part of the network). A (part of the)
+  /// network whose prescribed poses and options did not change since its last converged solve
+  /// (and that was not perturbed or reset) keeps its state and report: 0 iterations, no work.
   SolveReport solve();
   /// Resets the state to the smooth initial guess through the current clip poses.
   void reset_state();
@@ -123,6 +129,11 @@ class CableSolver {
   /// Test hooks: energy and reduced gradient/Hessian at the current state (free DOFs only).
   [[nodiscard]] double energy() const;
   [[nodiscard]] int free_dofs() const;
+  /// Independent parts the network is solved as (1 without `independent_components`), and the
+  /// part of a cable; the report of a part's last solve (iterations 0 when it was not re-solved).
+  [[nodiscard]] int components() const;
+  [[nodiscard]] int component_of_cable(int cable) const;
+  [[nodiscard]] const SolveReport& component_report(int component) const;
 
   struct Impl;  ///< opaque implementation
 

@@ -122,6 +122,34 @@ struct CableSolver::Impl {
   std::vector<Eigen::Vector3d> converged_P;  ///< prescribed poses of the last converged state
   std::vector<Eigen::Quaterniond> converged_R;
   double gravity_scale = 1.0;
+  // Re-solve skip: the targets and options of the last converged solve; the state was perturbed.
+  std::vector<Eigen::Vector3d> solved_target_P;
+  std::vector<Eigen::Quaterniond> solved_target_R;
+  SolveOptions solved_options;
+  bool state_touched = false;
+  bool unchanged_since_solve() const;
+  // Stiffness of every prescribed body at the current equilibrium (cleared when the state moves).
+  Eigen::MatrixXd K_cache;
+  bool K_cached = false;
+
+  // Independent connected components (networks of several): the solver of each part and where a
+  // global cable / clip / group is in it. Empty: this Impl solves its whole network itself.
+  std::vector<CableSolver> parts;
+  std::vector<int> cable_part, cable_local, clip_part, clip_local, group_part, group_local;
+  SolveReport solve_parts();
+  /// What a failed solve of a later part rolls an already solved part back to.
+  struct Snapshot {
+    SolverState cur;
+    bool have_converged = false;
+    std::vector<Eigen::Vector3d> converged_P, solved_target_P;
+    std::vector<Eigen::Quaterniond> converged_R, solved_target_R;
+    SolveOptions solved_options;
+    SolveReport report;
+    double last_mu = 0.0;
+    bool state_touched = false;
+  };
+  Snapshot snapshot() const;
+  void restore(const Snapshot& s);
 
   // Linear algebra.
   Eigen::SparseMatrix<double> H;
