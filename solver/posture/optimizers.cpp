@@ -185,8 +185,8 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
   // A cold start (the L1 violation of the start above 1 in scaled units, e.g. neutral standing
   // with the hands 0.4 m from their targets: 3.9) or a restoration step defers the correction until
   // an iterate meets the constraints: curvature learnt on the long early steps made the later ones
-  // fail the line search (from neutral, two hand targets: 87 iterations with it, 15 without;
-  // deferred: 17).
+  // fail the line search (from neutral, two hand targets: 87 iterations with it, 15 without,
+  // 17 deferred; that start also takes an elastic step first, which now ends the correction: 15).
   if (quasi_newton && violation() > 1.0) qn_deferred = true;
   const int max_iterations = settings.max_iterations;
   for (int it = 0; it < max_iterations; ++it) {
@@ -281,7 +281,11 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
       restoration = true;
       ++out.restoration_steps;
       if (quasi_newton) {
-        qn_deferred = true;
+        // A solve that needs an elastic step stays pure Gauss–Newton from here: measured on
+        // sliding_ring's frame 4 (a start 0.6 from feasible, 11 restoration steps), where the
+        // correction used between and after the restoration steps ended in another local optimum
+        // (comfort 4.73 instead of 0.77, and the next ~20 frames followed it).
+        quasi_newton = false;
         qn_pending = false;
         S.setZero();
       }

@@ -41,9 +41,8 @@ bool feasible(const PostureEvaluator& evaluator, const Eigen::VectorXd& eq_tol, 
 struct SqpOptions {
   // Correct the Gauss–Newton model by damped BFGS on the Lagrangian's gradient (the curvature of
   // the constraints, e.g. the bilinear balance rows, that Gauss–Newton leaves out). Off by default
-  // (not adopted yet: see docs/solver-posture.md — it halves the push frames' iterations but took
-  // one sliding_ring frame into a basin of 6x the comfort); run_sqp(ev, z) uses it when
-  // MARIONETTE_POSTURE_QUASI_NEWTON=1 is set (for measurements).
+  // (not adopted yet, the examples' goldens move: see docs/solver-posture.md); run_sqp(ev, z)
+  // uses it when MARIONETTE_POSTURE_QUASI_NEWTON=1 is set (for measurements).
   bool quasi_newton = false;
   bool check_hessian = false;  // record min_model_eigenvalue (an eigen-decomposition per update)
 };

@@ -123,12 +123,13 @@ TEST(SqpConvergence, QuasiNewtonReachesTheGaussNewtonOptimumFromNeutral) {
   add_hand_targets(m, p, 0.40, 1.05, 0.18);
   const SqpRun gn = run(p, nullptr, false), qn = run(p, nullptr, true);
   expect_same_optimum(gn, qn);
-  EXPECT_GT(qn.outcome.quasi_newton_updates, 0);
-  EXPECT_EQ(gn.outcome.quasi_newton_updates, 0);
-  // Neutral standing is a cold start (hands 0.4 m from their targets, start violation 3.9): the
-  // correction waits until the constraints are met. Without that wait it needed 87 iterations
-  // (steps cut after it learnt curvature on the long early steps); with it 17.
-  EXPECT_LE(qn.outcome.iterations, gn.outcome.iterations + 5);
+  // Neutral standing is a cold start (hands 0.4 m from their targets, start violation 3.9): its
+  // first step is an elastic (restoration) step, after which the solve stays pure Gauss–Newton —
+  // the same iterates. With the correction used on it the solve needed 87 iterations (steps cut
+  // after it learnt curvature on the long early steps).
+  EXPECT_GT(qn.outcome.restoration_steps, 0);
+  EXPECT_EQ(qn.outcome.quasi_newton_updates, 0);
+  EXPECT_EQ(qn.outcome.iterations, gn.outcome.iterations);
 }
 
 TEST(SqpConvergence, QuasiNewtonReachesTheGaussNewtonOptimumUnderAPush) {
