@@ -551,9 +551,13 @@ bool feasible(const PostureEvaluator& ev, const Eigen::VectorXd& eq_tol, const E
 }
 
 OptimizerOutcome run_sqp(PostureEvaluator& evaluator, Eigen::VectorXd& z) {
-  static const bool quasi_newton = std::getenv("MARIONETTE_POSTURE_QUASI_NEWTON") != nullptr;
+  // MARIONETTE_POSTURE_QUASI_NEWTON=0: pure Gauss–Newton (A/B measurements).
+  static const bool gauss_newton_only = [] {
+    const char* v = std::getenv("MARIONETTE_POSTURE_QUASI_NEWTON");
+    return v != nullptr && std::string(v) == "0";
+  }();
   SqpOptions options;
-  options.quasi_newton = quasi_newton;
+  options.quasi_newton = !gauss_newton_only;
   return sqp(evaluator, z, nullptr, 1.0, options);
 }
 

@@ -40,10 +40,11 @@ bool feasible(const PostureEvaluator& evaluator, const Eigen::VectorXd& eq_tol, 
 
 struct SqpOptions {
   // Correct the Gauss–Newton model by damped BFGS on the Lagrangian's gradient (the curvature of
-  // the constraints, e.g. the bilinear balance rows, that Gauss–Newton leaves out). Off by default
-  // (not adopted yet, the examples' goldens move: see docs/solver-posture.md); run_sqp(ev, z)
-  // uses it when MARIONETTE_POSTURE_QUASI_NEWTON=1 is set (for measurements).
-  bool quasi_newton = false;
+  // the constraints, e.g. the bilinear balance rows, that Gauss–Newton leaves out). On by default
+  // (the feedback overhead: hose_assembly 1744 -> 747 posture iterations with feedback, see
+  // docs/solver-posture.md); run_sqp(ev, z) leaves it out when MARIONETTE_POSTURE_QUASI_NEWTON=0
+  // is set (pure Gauss–Newton, for A/B measurements).
+  bool quasi_newton = true;
   bool check_hessian = false;  // record min_model_eigenvalue (an eigen-decomposition per update)
 };
 
