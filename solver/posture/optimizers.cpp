@@ -188,6 +188,19 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
   // fail the line search (from neutral, two hand targets: 87 iterations with it, 15 without,
   // 17 deferred; that start also takes an elastic step first, which now ends the correction: 15).
   if (quasi_newton && violation() > 1.0) qn_deferred = true;
+  // The best feasible iterate (lowest cost; the start included): a solve that wanders off a
+  // feasible start into a region its linear model cannot get back out of (a large first step
+  // over curved rows, then a restoration phase stuck at a minimum of the violation: family_loads
+  // without feedback, female95's grasp lock) returns it instead of failing.
+  Eigen::VectorXd best_z;
+  double best_cost = std::numeric_limits<double>::infinity();
+  const auto remember_if_feasible = [&]() {
+    if (!lv && ev.cost < best_cost && hard_feasible()) {
+      best_cost = ev.cost;
+      best_z = z;
+    }
+  };
+  remember_if_feasible();
   const int max_iterations = settings.max_iterations;
   for (int it = 0; it < max_iterations; ++it) {
     if (budget.exceeded()) {
@@ -426,6 +439,7 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
       break;
     }
     ++out.evaluations;
+    remember_if_feasible();
     if (qn_deferred && hard_feasible()) qn_deferred = false;
     if (quasi_newton && !restoration && !qn_deferred) {
       // y = ∇L(z + s) − ∇L(z) at the step's multipliers, ∇L = ∇f − A_eqᵀ λ_eq − A_inᵀ λ_in
@@ -466,6 +480,18 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
     }
   }
   if (!lv) out.feasible = feasible(ev, eq_tol, in_tol);
+  if (!lv && !out.converged && !out.feasible && best_z.size() == n) {
+    z = best_z;
+    if (ev.evaluate(z, true)) {
+      ++out.evaluations;
+      out.feasible = feasible(ev, eq_tol, in_tol);
+      out.returned_best_feasible = out.feasible;
+      if (out.feasible) {
+        out.qp_infeasible = false;
+        out.note = (out.note.empty() ? std::string("no progress") : out.note) + "; the best feasible iterate is returned";
+      }
+    }
+  }
   if (trace && !out.converged) {
     for (const auto& grp : ev.inequality_groups()) {
       const double v = ev.inequality.segment(grp.first, grp.count).minCoeff();

@@ -22,6 +22,7 @@ struct OptimizerOutcome {
   int second_order_corrections = 0;  // steps accepted after a second-order correction
   int quasi_newton_updates = 0;      // damped-BFGS corrections of the Hessian model made
   int quasi_newton_resets = 0;       // corrections dropped (model not positive definite, or a cut step)
+  bool returned_best_feasible = false;  // the solve failed from a feasible start: its best feasible iterate
   // With SqpOptions::check_hessian: the smallest eigenvalue of the corrected model over the solve
   // (Gauss–Newton part + correction + Levenberg damping, the QP's matrix); +inf when never corrected.
   double min_model_eigenvalue = std::numeric_limits<double>::infinity();

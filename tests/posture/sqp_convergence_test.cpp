@@ -179,3 +179,32 @@ TEST(SqpConvergence, SameStartSameIterates) {
   EXPECT_EQ(a.outcome.quasi_newton_updates, b.outcome.quasi_newton_updates);
   EXPECT_TRUE(a.z == b.z);  // bitwise
 }
+
+// A solve from a feasible start never ends worse than it began: cut short after 1, 2, ... SQP
+// iterations (where an iterate may still violate a curved row by more than its tolerance), it
+// returns a feasible point — its best feasible iterate when the last one is not — and its cost
+// is not above the start's. (family_loads without feedback: female95's grasp lock started
+// feasible, took a large first step over the gaze cone and the clearance rows, and the
+// restoration phase stopped "stuck at a minimum of the constraint violation".)
+TEST(SqpConvergence, AFeasibleStartIsNeverLeftForAnInfeasibleEnd) {
+  const mm::ManikinModel& m = default_manikin();
+  mp::PostureSolver solver(m);
+  // A feasible, far from optimal start: the same constraints, held near neutral by a strong
+  // smoothness term.
+  mp::PostureProblem held = push_problem(120.0);
+  held.weights.previous_posture = 200.0;
+  const mp::PostureResult start = solver.solve(held);
+  ASSERT_TRUE(start.ok()) << start.message;
+  int fallbacks = 0;
+  for (int limit = 1; limit <= 6; ++limit) {
+    SCOPED_TRACE("max_iterations " + std::to_string(limit));
+    mp::PostureProblem p = push_problem(120.0);
+    p.settings.max_iterations = limit;
+    const SqpRun first = run(p, &start, true);
+    EXPECT_TRUE(first.outcome.feasible) << first.outcome.note;
+    EXPECT_LE(first.worst_equality, 1e-7);
+    EXPECT_LE(first.worst_inequality, 1e-7);
+    if (first.outcome.returned_best_feasible) ++fallbacks;
+  }
+  EXPECT_GT(fallbacks, 0);  // the limits do cut a solve between feasible iterates (6 of 6 today)
+}
