@@ -8,7 +8,6 @@
 #include <cmath>
 #include <limits>
 
-#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
 #include "solver/manikin/kinematics.hpp"
@@ -135,7 +134,8 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
   Eigen::MatrixXd S, B;
   Eigen::VectorXd z_old(n), qn_s(n), qn_y(n), Bs(n), y_damped(n), g_prev(n), lambda_eq_step, lambda_in_step;
   Eigen::MatrixXd A_eq_prev, A_in_prev;
-  Eigen::LLT<Eigen::MatrixXd> qn_llt;
+  Eigen::MatrixXd H_gauss_newton;  // the model without S, kept while S is applied
+  bool corrected = false;          // this iteration's model includes S
   bool qn_pending = false;  // an accepted QP step whose (s, y) is not yet in S
   bool qn_deferred = false;  // far from feasible: no correction until the constraints are met
   if (quasi_newton) S.setZero(n, n);
@@ -220,6 +220,7 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
       g.noalias() += 2.0 * ev.equality_jacobian.transpose() * soft.cwiseProduct(ev.equality);
     }
     add_guided_curvature(ev, lambda_in, frame_J, point_J, H);
+    corrected = false;
     if (quasi_newton) {
       if (qn_pending) {
         qn_pending = false;
@@ -238,23 +239,10 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
           ++out.quasi_newton_updates;
         }
       }
-      if (out.quasi_newton_updates > 0) {
-        // The Gauss–Newton part moved with z: H_GN(z) + S + μI (the QP's matrix; H_GN is only
-        // semi-definite, the damping μ makes it definite) may have lost definiteness. Then the
-        // correction is dropped (pure Gauss–Newton again, accumulated anew).
-        B = H + S;
-        B.diagonal().array() += damping;
-        qn_llt.compute(B);
-        if (qn_llt.info() != Eigen::Success) {
-          S.setZero();
-          ++out.quasi_newton_resets;
-        } else {
-          H += S;
-          if (options.check_hessian) {
-            Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(B, Eigen::EigenvaluesOnly);
-            out.min_model_eigenvalue = std::min(out.min_model_eigenvalue, eig.eigenvalues()[0]);
-          }
-        }
+      corrected = out.quasi_newton_updates > 0;
+      if (corrected) {
+        H_gauss_newton = H;
+        H += S;
       }
       g_prev = ev.gradient;
       A_eq_prev = ev.equality_jacobian;
@@ -267,6 +255,21 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
     inequality0 = ev.inequality;
     b_eq = -c_hard;
     QpStatus status = qp.solve(H, g, A_hard, b_eq, ev.inequality_jacobian, b_in, lo, hi, d);
+    if (corrected && status == QpStatus::not_positive_definite) {
+      // The Gauss–Newton part moved with z: H_GN(z) + S + μI (H_GN is only semi-definite, the
+      // damping μ makes it definite) lost definiteness — the QP's Cholesky factorisation says so.
+      // The correction is dropped (pure Gauss–Newton again, accumulated anew).
+      S.setZero();
+      ++out.quasi_newton_resets;
+      corrected = false;
+      H = H_gauss_newton;
+      H.diagonal().array() += damping;
+      status = qp.solve(H, g, A_hard, b_eq, ev.inequality_jacobian, b_in, lo, hi, d);
+    }
+    if (corrected && options.check_hessian) {
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(H, Eigen::EigenvaluesOnly);
+      out.min_model_eigenvalue = std::min(out.min_model_eigenvalue, eig.eigenvalues()[0]);
+    }
     bool restoration = false;
     if (status != QpStatus::optimal) {
       // The linearisation has no solution within the step bound (far target, singular arm, an

@@ -184,7 +184,7 @@ QpStatus DenseQpSolver::solve(const Eigen::MatrixXd& H, const Eigen::VectorXd& g
   cache_valid_ = false;
   if (!reuse) {
     llt_.compute(H);
-    if (llt_.info() != Eigen::Success) return QpStatus::infeasible;  // not positive definite
+    if (llt_.info() != Eigen::Success) return QpStatus::not_positive_definite;
   }
   d_.resize(n);
   z_.resize(n);

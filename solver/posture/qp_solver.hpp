@@ -28,7 +28,8 @@
 
 namespace marionette::posture {
 
-enum class QpStatus { optimal, infeasible, dependent_equalities, iteration_limit };
+// not_positive_definite: H has no Cholesky factor (the QP is not strictly convex); nothing solved.
+enum class QpStatus { optimal, infeasible, dependent_equalities, iteration_limit, not_positive_definite };
 
 class DenseQpSolver {
 public:

@@ -89,6 +89,14 @@ TEST(DenseQpSolver, ReportsInfeasibleAndDependentConstraints) {
   be << 1, 2;
   EXPECT_EQ(qp.solve(H, g, Ae, be, Eigen::MatrixXd(0, 2), Eigen::VectorXd(0), -inf, inf, x),
             mp::QpStatus::dependent_equalities);
+  // An indefinite H (the SQP drops its quasi-Newton correction on this status) is told apart from
+  // an infeasible one, with and without equalities.
+  Eigen::MatrixXd Hi(2, 2);
+  Hi << 1, 0, 0, -1;
+  EXPECT_EQ(qp.solve(Hi, g, Eigen::MatrixXd(0, 2), Eigen::VectorXd(0), Ai, bi, -inf, inf, x),
+            mp::QpStatus::not_positive_definite);
+  EXPECT_EQ(qp.solve(Hi, g, Ae.topRows(1), be.head(1), Eigen::MatrixXd(0, 2), Eigen::VectorXd(0), -inf, inf, x),
+            mp::QpStatus::not_positive_definite);
   // A bound-only problem: projection of -g onto the box.
   Eigen::VectorXd g2(2);
   g2 << -3, 0.5;
