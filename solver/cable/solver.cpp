@@ -478,23 +478,13 @@ bool CableSolver::Impl::solve_cold(SolveReport& total) {
   return false;
 }
 
-namespace {
-bool same_options(const SolveOptions& a, const SolveOptions& b) {
-  return a.max_iterations == b.max_iterations && a.max_cold_iterations == b.max_cold_iterations &&
-         a.relative_tolerance == b.relative_tolerance && a.max_substep_depth == b.max_substep_depth &&
-         a.estimate_smallest_eigenvalue == b.estimate_smallest_eigenvalue &&
-         a.eigenvalue_iterations == b.eigenvalue_iterations && a.max_strain == b.max_strain &&
-         a.independent_components == b.independent_components;
-}
-}  // namespace
-
 bool CableSolver::Impl::unchanged_since_solve() const {
   // The last solve converged, nothing moved the state since, and the prescribed poses (as the
   // caller set them, bit for bit) and options are those it was solved for: solving again would
   // start from the equilibrium and stop at Newton iteration 0 with the same residual, wrenches,
   // factorisation and inertia, so it is not done.
   if (!have_converged || state_touched || report.status != SolveStatus::Converged) return false;
-  if (!same_options(options, solved_options) || solved_target_P.size() != target_P.size()) return false;
+  if (options != solved_options || solved_target_P.size() != target_P.size()) return false;
   for (size_t b = 0; b < bodies.size(); ++b) {
     if (!bodies[b].prescribed) continue;
     if (target_P[b] != solved_target_P[b] || target_R[b].coeffs() != solved_target_R[b].coeffs()) return false;

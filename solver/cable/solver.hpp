@@ -37,6 +37,9 @@ struct SolveOptions {
   /// shared clip group) is solved part by part — each its own Newton, factorisation and stiffness,
   /// and a part whose poses did not change since its last equilibrium is not solved again.
   bool independent_components = true;
+
+  /// Every field compared (a solve with other options is not skipped as unchanged).
+  bool operator==(const SolveOptions&) const = default;
 };
 
 struct SolveReport {
