@@ -538,19 +538,40 @@ bool write_all(int fd, const std::string& data) {
 
 }  // namespace
 
-ScriptResult run_script_isolated(const std::string& path, const TestOptions& options) {
+namespace {
+
+// A script running in a forked child: its result arrives as JSON through `fd`.
+struct IsolatedChild {
+  std::string path;
+  pid_t pid = -1;
+  int fd = -1;
+  std::string payload;
+  std::chrono::steady_clock::time_point started;
+  std::chrono::steady_clock::time_point deadline;  // meaningful only if limited
+  bool limited = false;
+  double timeout = 0.0;
+};
+
+// Forks the child that runs `path`; false (nothing started) if no pipe or process could be made.
+// Only ever called from a process with a single thread: a child forked while another thread
+// holds a lock (the allocator's, a stream's) would wait for it forever.
+bool start_isolated(const std::string& path, const TestOptions& options, IsolatedChild& child) {
   // The timeout is the parent's to know before the child starts: the script's directive, if any.
-  double timeout = options.timeout_seconds;
+  child.path = path;
+  child.timeout = options.timeout_seconds;
   if (std::string text; read_text(path, text))
-    if (const ScriptDirectives d = read_directives(path, text); d.timeout) timeout = *d.timeout;
+    if (const ScriptDirectives d = read_directives(path, text); d.timeout) child.timeout = *d.timeout;
+  child.limited = child.timeout > 0;
   int fds[2];
-  if (::pipe(fds) != 0) return run_script(path, options);
-  const auto t0 = std::chrono::steady_clock::now();
+  if (::pipe(fds) != 0) return false;
+  child.started = std::chrono::steady_clock::now();
+  child.deadline = child.started + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                       std::chrono::duration<double>(child.limited ? child.timeout : 0.0));
   const pid_t pid = ::fork();
   if (pid < 0) {
     ::close(fds[0]);
     ::close(fds[1]);
-    return run_script(path, options);
+    return false;
   }
   if (pid == 0) {  // the child: run, send the result, leave without running the parent's exit code
     ::close(fds[0]);
@@ -565,44 +586,36 @@ ScriptResult run_script_isolated(const std::string& path, const TestOptions& opt
     ::_exit(ok ? 0 : 3);
   }
   ::close(fds[1]);
-  std::string payload;
+  child.pid = pid;
+  child.fd = fds[0];
+  return true;
+}
+
+// Reads what the child has sent; false once the pipe has ended (result complete or child gone).
+bool read_from(IsolatedChild& child) {
   char buffer[65536];
-  const bool limited = timeout > 0;
-  const auto deadline = t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(limited ? timeout : 0.0));
-  bool timed_out = false;
   for (;;) {
-    // Wait for the result (or the end of the pipe) until the deadline.
-    int wait_ms = -1;
-    if (limited) {
-      const auto now = std::chrono::steady_clock::now();
-      if (now >= deadline) {
-        timed_out = true;
-        break;
-      }
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - now).count() + 1;
-      wait_ms = static_cast<int>(std::min<long long>(left, 60'000));
-    }
-    pollfd p{fds[0], POLLIN, 0};
-    const int ready = ::poll(&p, 1, wait_ms);
-    if (ready < 0 && errno == EINTR) continue;
-    if (ready < 0) break;
-    if (ready == 0) continue;  // the deadline is checked above
-    const ssize_t n = ::read(fds[0], buffer, sizeof buffer);
+    const ssize_t n = ::read(child.fd, buffer, sizeof buffer);
     if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) break;
-    payload.append(buffer, static_cast<std::size_t>(n));
+    if (n <= 0) return false;
+    child.payload.append(buffer, static_cast<std::size_t>(n));
+    return true;
   }
-  if (timed_out) ::kill(pid, SIGKILL);  // the child we forked, by its pid
-  ::close(fds[0]);
+}
+
+// Reaps the child (killing it first if it ran out of time) and turns what it sent into its result.
+ScriptResult finish_isolated(IsolatedChild& child, bool timed_out) {
+  if (timed_out) ::kill(child.pid, SIGKILL);  // the child we forked, by its pid
+  ::close(child.fd);
   int status = 0;
-  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  while (::waitpid(child.pid, &status, 0) < 0 && errno == EINTR) {
   }
   ScriptResult r;
-  r.path = path;
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.path = child.path;
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - child.started).count();
   if (timed_out) {
-    fail(r, TestStatus::fail, "timed out after " + seconds_word(timeout));
-    r.details.push_back("the script was still running after " + seconds_word(timeout) +
+    fail(r, TestStatus::fail, "timed out after " + seconds_word(child.timeout));
+    r.details.push_back("the script was still running after " + seconds_word(child.timeout) +
                         " and was killed ('# timeout: SECONDS' in the script, or --timeout, sets the limit)");
     return r;
   }
@@ -610,11 +623,11 @@ ScriptResult run_script_isolated(const std::string& path, const TestOptions& opt
     const int sig = WTERMSIG(status);
     fail(r, TestStatus::error, "crashed: signal " + std::to_string(sig) + " (" + ::strsignal(sig) + ")");
     r.details.push_back("the script's process was killed by signal " + std::to_string(sig) + " (" + ::strsignal(sig) +
-                        "): a bug in marionette; rerun it alone with `marionette run " + path + "` to debug");
+                        "): a bug in marionette; rerun it alone with `marionette run " + child.path + "` to debug");
     return r;
   }
   try {
-    const nlohmann::json j = nlohmann::json::parse(payload);
+    const nlohmann::json j = nlohmann::json::parse(child.payload);
     r.status = static_cast<TestStatus>(j.at("status").get<int>());
     r.reason = j.at("reason").get<std::string>();
     r.details = j.at("details").get<std::vector<std::string>>();
@@ -625,6 +638,74 @@ ScriptResult run_script_isolated(const std::string& path, const TestOptions& opt
                                    ") without a result");
   }
   return r;
+}
+
+// Runs `scripts` isolated, up to `jobs` children at a time, all forked from this one thread
+// (no worker threads: see start_isolated). `done(i, result)` is called as each script ends.
+void run_isolated(const std::vector<std::string>& scripts, const TestOptions& options, std::size_t jobs,
+                  const std::function<void(std::size_t, ScriptResult)>& done) {
+  std::vector<std::pair<std::size_t, IsolatedChild>> running;
+  std::size_t next = 0;
+  while (next < scripts.size() || !running.empty()) {
+    while (next < scripts.size() && running.size() < jobs) {
+      IsolatedChild child;
+      const std::size_t i = next++;
+      if (start_isolated(scripts[i], options, child))
+        running.emplace_back(i, std::move(child));
+      else
+        done(i, run_script(scripts[i], options));  // no process to isolate it in: run it here
+    }
+    if (running.empty()) continue;
+    // Wait for output from any child, at most until the earliest deadline.
+    const auto now = std::chrono::steady_clock::now();
+    int wait_ms = -1;
+    for (auto it = running.begin(); it != running.end();) {
+      if (it->second.limited && now >= it->second.deadline) {
+        const std::size_t i = it->first;
+        ScriptResult r = finish_isolated(it->second, true);
+        it = running.erase(it);
+        done(i, std::move(r));
+        continue;
+      }
+      if (it->second.limited) {
+        const long long left = std::chrono::duration_cast<std::chrono::milliseconds>(it->second.deadline - now).count() + 1;
+        const int ms = static_cast<int>(std::min<long long>(left, 60'000));
+        wait_ms = wait_ms < 0 ? ms : std::min(wait_ms, ms);
+      }
+      ++it;
+    }
+    if (running.empty()) continue;
+    std::vector<pollfd> polls;
+    for (const auto& [i, child] : running) polls.push_back(pollfd{child.fd, POLLIN, 0});
+    const int ready = ::poll(polls.data(), polls.size(), wait_ms);
+    if (ready < 0 && errno != EINTR) {
+      // poll itself failed (it should not): wait for each child to end on its own.
+      for (auto& [i, child] : running) {
+        while (read_from(child)) {
+        }
+        done(i, finish_isolated(child, false));
+      }
+      running.clear();
+      continue;
+    }
+    if (ready <= 0) continue;  // a deadline, or a signal: checked above
+    for (std::size_t k = polls.size(); k-- > 0;) {
+      if (polls[k].revents == 0) continue;
+      if (read_from(running[k].second)) continue;
+      const std::size_t i = running[k].first;
+      ScriptResult r = finish_isolated(running[k].second, false);
+      running.erase(running.begin() + static_cast<std::ptrdiff_t>(k));
+      done(i, std::move(r));
+    }
+  }
+}
+
+}  // namespace
+
+ScriptResult run_script_isolated(const std::string& path, const TestOptions& options) {
+  ScriptResult result;
+  run_isolated({path}, options, 1, [&](std::size_t, ScriptResult r) { result = std::move(r); });
+  return result;
 }
 
 std::string result_line(const ScriptResult& r, bool show_time) {
@@ -714,43 +795,51 @@ int test_command(const TestOptions& options) {
   }
 
   std::vector<ScriptResult> results(scripts.size());
-  auto print = [&](const ScriptResult& r) {
-    out << result_line(r, options.show_time) << "\n";
-    for (const std::string& d : r.details) out << indent(d, "    ");
-    out.flush();
-  };
-  auto run_one = [&](const std::string& script) {
-    return options.isolate ? run_script_isolated(script, options) : run_script(script, options);
-  };
   const std::size_t jobs = options.jobs <= 0 ? std::max(1u, std::thread::hardware_concurrency()) : static_cast<std::size_t>(options.jobs);
-  if (jobs <= 1 || scripts.size() == 1) {
+  // Results are printed in script order, each as soon as every earlier one has been printed, so
+  // the output is the same for any -j.
+  std::vector<char> finished(scripts.size(), 0);
+  std::size_t printed = 0;
+  auto print_ready = [&] {
+    for (; printed < scripts.size() && finished[printed]; ++printed) {
+      out << result_line(results[printed], options.show_time) << "\n";
+      for (const std::string& d : results[printed].details) out << indent(d, "    ");
+      out.flush();
+    }
+  };
+  if (options.isolate) {
+    // Parallel children, not threads: every fork comes from this single thread.
+    run_isolated(scripts, options, jobs, [&](std::size_t i, ScriptResult r) {
+      results[i] = std::move(r);
+      finished[i] = 1;
+      print_ready();
+    });
+  } else if (jobs <= 1 || scripts.size() == 1) {
     for (std::size_t i = 0; i < scripts.size(); ++i) {
-      results[i] = run_one(scripts[i]);
-      print(results[i]);
+      results[i] = run_script(scripts[i], options);
+      finished[i] = 1;
+      print_ready();
     }
   } else {
-    // Worker threads take scripts in order; this thread prints each result as soon as every
-    // earlier one has been printed, so the output is the same as with -j 1.
+    // In-process: worker threads take scripts in order; this thread prints.
     std::mutex mutex;
     std::condition_variable ready;
-    std::vector<bool> done(scripts.size(), false);
     std::atomic<std::size_t> next{0};
     std::vector<std::thread> workers;
     for (std::size_t w = 0; w < std::min(jobs, scripts.size()); ++w)
       workers.emplace_back([&] {
         for (std::size_t i = next++; i < scripts.size(); i = next++) {
-          ScriptResult r = run_one(scripts[i]);
+          ScriptResult r = run_script(scripts[i], options);
           std::lock_guard<std::mutex> lock(mutex);
           results[i] = std::move(r);
-          done[i] = true;
+          finished[i] = 1;
           ready.notify_all();
         }
       });
     for (std::size_t i = 0; i < scripts.size(); ++i) {
-      std::unique_lock<std::mutex> lock(mutex);
-      ready.wait(lock, [&] { return done[i]; });
-      lock.unlock();
-      print(results[i]);
+      std::unique_lock<std::mutex> lock(mutex);  // held while printing: the workers write `finished`
+      ready.wait(lock, [&] { return finished[i]; });
+      print_ready();
     }
     for (std::thread& t : workers) t.join();
   }

@@ -2,8 +2,12 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <csignal>
 #include <cstdlib>
+#include <cstdio>
+#include <fstream>
 #include <map>
 #include <regex>
 
@@ -259,6 +263,51 @@ TEST_F(TestRunner, ACrashIsThatScriptsErrorWhenIsolated) {
   EXPECT_THAT(line_for(r.out, "a_crash.task"), HasSubstr("crashed: signal " + std::to_string(SIGABRT)));
   EXPECT_THAT(line_for(r.out, "b_ok.task"), HasSubstr("PASS "));
   EXPECT_EQ(last_line(r.out), "1 passed, 1 failed");
+}
+
+// The number of threads of process `pid` (from /proc), -1 if unknown.
+int thread_count(pid_t pid) {
+  std::string path = "/proc/";
+  path += std::to_string(pid);
+  path += "/status";
+  std::ifstream status(path);
+  for (std::string line; std::getline(status, line);)
+    if (line.rfind("Threads:", 0) == 0) return std::stoi(line.substr(8));
+  return -1;
+}
+
+// An executor that crashes its (child) process if the parent that forked it had more than one
+// thread: a fork while another thread holds a lock (the allocator's, a stream's) can leave the
+// child waiting for that lock forever (seen under AddressSanitizer: a script "timed out after
+// 600 s"). Parallel isolated runs must fork every child from one thread.
+class SingleThreadedParentExecutor final : public OperationExecutor {
+public:
+  std::string name() const override { return "single-threaded parent (test)"; }
+  PrepareResult prepare(const Scene& scene) override {
+    if (const int n = thread_count(::getppid()); n != 1) {
+      std::fprintf(stderr, "the parent has %d threads\n", n);
+      std::abort();
+    }
+    return inner_.prepare(scene);
+  }
+  BeginResult begin(const Operation& op, const ExecutionContext& context) override { return inner_.begin(op, context); }
+  NextResult next(Frame& frame, const ExecutionContext& context) override { return inner_.next(frame, context); }
+  std::unique_ptr<ExecutorSnapshot> snapshot() const override { return inner_.snapshot(); }
+  void restore(const ExecutorSnapshot& snapshot) override { inner_.restore(snapshot); }
+
+private:
+  RecordingExecutor inner_;
+};
+
+TEST_F(TestRunner, ParallelIsolatedChildrenAreForkedFromASingleThread) {
+  ASSERT_EQ(thread_count(::getpid()), 1) << "this test needs a single-threaded test process";
+  for (const char* name : {"s0.task", "s1.task", "s2.task", "s3.task", "s4.task", "s5.task"}) suite.write(name, scene_script(kPassingBody));
+  const RunnerOutcome r = suite.run({}, [](TestOptions& o) {
+    isolated(3)(o);
+    o.make_executor = [] { return std::make_unique<SingleThreadedParentExecutor>(); };
+  });
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(last_line(r.out), "6 passed, 0 failed");
 }
 
 // A script that does not end (the language has no `while`: two nested loops of 10^7, the most a
