@@ -60,7 +60,7 @@ struct ScriptResult {
 struct TestOptions {
   std::vector<std::string> paths;     // empty: the current directory
   std::string filter;                 // substring of the path, or a glob with * ? [ ] (fnmatch)
-  int jobs = 1;                       // scripts run in parallel threads (results printed in order)
+  int jobs = 1;                       // scripts at a time: child processes if isolated, else threads (printed in order)
   std::optional<std::string> junit_path;
   bool update_golden = false;
   bool show_time = true;              // false: no times in the output (byte-identical output)
