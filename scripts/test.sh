@@ -10,6 +10,7 @@ jobs=$(nproc 2>/dev/null || echo 2)
 bash scripts/setup.sh
 
 summary=()
+elapsed() { printf "%dm%02ds since start" $((SECONDS / 60)) $((SECONDS % 60)); }
 run_ctest() {  # run_ctest NAME BUILD_DIR [ctest args...]
   local name=$1 dir=$2; shift 2
   local log="$dir/ctest-summary.log"
@@ -23,13 +24,13 @@ run_ctest() {  # run_ctest NAME BUILD_DIR [ctest args...]
   return "$rc"
 }
 
-echo "== Release build"
+echo "== Release build  [$(elapsed)]"
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DMARIONETTE_WERROR=ON >/dev/null
 cmake --build build -j "$jobs"
 status=0
 run_ctest release build || status=1
 
-echo "== Script regression suite (tests/scripts and examples; docs/testing.md)"
+echo "== Script regression suite (tests/scripts and examples; docs/testing.md)  [$(elapsed)]"
 set +e
 build/runtime/marionette test tests/scripts examples -j "$jobs" --junit build/scripts-junit.xml 2>&1 \
   | tee build/scripts-summary.log
@@ -39,14 +40,14 @@ line=$(grep -E "^[0-9]+ passed, [0-9]+ failed" build/scripts-summary.log | tail 
 summary+=("scripts: ${line:-the runner did not finish (exit $script_rc)}")
 [ "$script_rc" -eq 0 ] || status=1
 
-echo "== AddressSanitizer + UndefinedBehaviorSanitizer build (unit tests)"
+echo "== AddressSanitizer + UndefinedBehaviorSanitizer build (unit tests)  [$(elapsed)]"
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMARIONETTE_SANITIZE=ON \
   -DMARIONETTE_BENCH=OFF -DMARIONETTE_WERROR=ON >/dev/null
 cmake --build build-asan -j "$jobs"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   run_ctest sanitizers build-asan -L unit || status=1
 
-echo "== libFuzzer over lex + parse + check"
+echo "== libFuzzer over lex + parse + check  [$(elapsed)]"
 if [ -n "$(ls fuzz/*.cpp 2>/dev/null)" ]; then
   cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMARIONETTE_FUZZ=ON \
     -DCMAKE_CXX_COMPILER=clang++-14 >/dev/null
@@ -55,7 +56,7 @@ if [ -n "$(ls fuzz/*.cpp 2>/dev/null)" ]; then
     || { summary+=("fuzz: FAILED"); status=1; }
 fi
 
-echo "== Summary"
+echo "== Summary  [$(elapsed)]"
 printf '  %s\n' "${summary[@]}"
 passed=0; failed=0
 for s in "${summary[@]}"; do
