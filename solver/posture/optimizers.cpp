@@ -374,6 +374,10 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
             const double e = ein.segment(grp.first, grp.count).cwiseMin(0.0).cwiseAbs().maxCoeff();
             if (e > 1e-3 * d.cwiseAbs().maxCoeff()) std::fprintf(stderr, "   model error %s %.2e\n", grp.name.c_str(), e);
           }
+          for (const auto& grp : ev.equality_groups()) {
+            const double e = ev.equality.segment(grp.first, grp.count).cwiseAbs().sum();
+            if (e > 1e-6) std::fprintf(stderr, "   trial equality %s |c|1 %.2e\n", grp.name.c_str(), e);
+          }
           std::fprintf(stderr, "   phi %.9g phi0 %.9g f %.9g viol %.3e slope %.3e\n", phi, phi0, objective(), violation(), slope);
         }
         if (alpha == 1.0 && !restoration) {

@@ -149,6 +149,12 @@ bool DenseQpSolver::solve_equalities(const Eigen::VectorXd& g, Eigen::VectorXd& 
 }
 
 void DenseQpSolver::form_factors() {
+  if (factors_cached_) {  // same H and A_eq as the call that formed them (see solve)
+    J_ = cached_J_;
+    R_ = cached_R_;
+    factors_ready_ = true;
+    return;
+  }
   const int n = n_, m = iq_;
   J_.setIdentity(n, n);
   llt_.matrixU().solveInPlace(J_);
@@ -158,6 +164,11 @@ void DenseQpSolver::form_factors() {
     R_.topLeftCorner(m, m) = qr_.matrixQR().topLeftCorner(m, m).triangularView<Eigen::Upper>();
   }
   factors_ready_ = true;
+  if (cache_valid_) {  // this call's H and A_eq are cached: keep the factors for a call with the same
+    cached_J_ = J_;
+    cached_R_ = R_;
+    factors_cached_ = true;
+  }
 }
 
 QpStatus DenseQpSolver::solve(const Eigen::MatrixXd& H, const Eigen::VectorXd& g, const Eigen::MatrixXd& A_eq,
@@ -183,6 +194,7 @@ QpStatus DenseQpSolver::solve(const Eigen::MatrixXd& H, const Eigen::VectorXd& g
                      cached_A_eq_.cols() == A_eq.cols() && cached_H_ == H && cached_A_eq_ == A_eq;
   cache_valid_ = false;
   if (!reuse) {
+    factors_cached_ = false;
     llt_.compute(H);
     if (llt_.info() != Eigen::Success) return QpStatus::not_positive_definite;
   }

@@ -17,7 +17,8 @@
 // (|z|² <= 1e-14) yet above the dependence test is skipped (left unmet) one at a time but met by
 // the block phase. A posture-sized QP without active inequalities: ~50 µs CPU in blocks, ~200 µs
 // one at a time (bench BM_DenseQp, 65 unknowns, 30 equalities, 70 rows; machine loaded).
-// Same H and A_eq as the previous call (the SQP's second-order correction): factors reused.
+// Same H and A_eq as the previous call (the SQP's second-order correction): factors reused, the
+// Cholesky factor and QR and also J and R of the inequality phase (bit-identical results).
 #pragma once
 
 #include <vector>
@@ -75,6 +76,10 @@ private:
   Eigen::MatrixXd cached_H_, cached_A_eq_;
   bool cache_valid_ = false;
   Eigen::MatrixXd J_, R_;
+  // J and R as form_factors made them for the cached H and A_eq (before any inequality was
+  // added): a second-order correction QP copies them instead of forming them again.
+  Eigen::MatrixXd cached_J_, cached_R_;
+  bool factors_cached_ = false;
   Eigen::VectorXd d_, z_, r_, u_, np_;
   std::vector<int> active_;
   std::vector<char> is_active_, excluded_;

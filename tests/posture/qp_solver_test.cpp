@@ -187,7 +187,19 @@ TEST(DenseQpSolver, ReusedFactorsGiveTheFreshSolversResult) {
     ASSERT_EQ(fresh.solve(q.H, q.g, q.Ae, be2, q.Ai, bi2, q.lo, q.hi, x_fresh), mp::QpStatus::optimal);
     EXPECT_EQ(x_reused, x_fresh) << "trial " << trial;
     EXPECT_EQ(reused.equality_multipliers(), fresh.equality_multipliers());
+    EXPECT_EQ(reused.inequality_multipliers(), fresh.inequality_multipliers());
+    EXPECT_EQ(reused.bound_multipliers(), fresh.bound_multipliers());
     EXPECT_GT((x_reused - x_first).norm(), 1e-6);  // the right-hand sides did matter
+    // The inequality phase ran (so its factors J and R were formed, then copied on reuse).
+    EXPECT_GT(reused.inequality_multipliers().maxCoeff() + reused.bound_multipliers().cwiseAbs().maxCoeff(), 0.0) << "trial " << trial;
+    // A third call with the same H and A_eq copies the same J and R again.
+    const Eigen::VectorXd bi3 = q.bi + 0.02 * random_matrix(15, 1, rng).cwiseAbs();
+    Eigen::VectorXd x_third, x_third_fresh;
+    ASSERT_EQ(reused.solve(q.H, q.g, q.Ae, q.be, q.Ai, bi3, q.lo, q.hi, x_third), mp::QpStatus::optimal);
+    mp::DenseQpSolver fresh3;
+    ASSERT_EQ(fresh3.solve(q.H, q.g, q.Ae, q.be, q.Ai, bi3, q.lo, q.hi, x_third_fresh), mp::QpStatus::optimal);
+    EXPECT_EQ(x_third, x_third_fresh) << "trial " << trial;
+    EXPECT_EQ(reused.inequality_multipliers(), fresh3.inequality_multipliers());
     // One entry of H changed, same sizes: factored again.
     q.H(3, 5) = q.H(5, 3) = q.H(3, 5) + 0.5;
     Eigen::VectorXd x_changed, x_changed_fresh;
