@@ -171,6 +171,69 @@ void DenseQpSolver::form_factors() {
   }
 }
 
+bool DenseQpSolver::solve_on_last_active_set(const Eigen::VectorXd& g, Eigen::VectorXd& x) {
+  const int n = n_, q = iq_;
+  // Right-hand sides of the active rows, normal·x = rhs (an upper bound's normal is -e_i).
+  active_rhs_.resize(q);
+  for (int pos = 0; pos < q; ++pos) {
+    const int k = active_[static_cast<std::size_t>(pos)];
+    if (k < n_eq_) {
+      active_rhs_[pos] = (*b_eq_)[k];
+    } else if (k < n_eq_ + n_in_) {
+      active_rhs_[pos] = (*b_in_)[k - n_eq_];
+    } else {
+      const int b = k - n_eq_ - n_in_;
+      active_rhs_[pos] = (b % 2 == 0) ? (*lo_)[b / 2] : -(*hi_)[b / 2];
+    }
+  }
+  // x = J y with JᵀHJ = I and the active normals' Jᵀ N = [R; 0]: Rᵀ y_1 = rhs, y_2 = -(Jᵀg)_2,
+  // multipliers R u = y_1 + (Jᵀg)_1.
+  const auto R = R_.topLeftCorner(q, q).triangularView<Eigen::Upper>();
+  active_w_.noalias() = J_.transpose() * g;
+  active_y_.resize(n);
+  active_y_.head(q) = R.transpose().solve(active_rhs_);
+  active_y_.tail(n - q) = -active_w_.tail(n - q);
+  active_u_ = R.solve(active_y_.head(q) + active_w_.head(q));
+  for (int pos = n_eq_; pos < q; ++pos)
+    if (!(active_u_[pos] >= 0.0)) return false;
+  Eigen::VectorXd candidate = J_ * active_y_;
+  if (!candidate.allFinite()) return false;
+  slack_in_.noalias() = *A_in_ * candidate;
+  slack_in_ -= *b_in_;
+  const int total = n_eq_ + n_in_ + 2 * n;
+  for (int k = n_eq_; k < total; ++k) {
+    if (is_active_[static_cast<std::size_t>(k)]) continue;
+    double sl;
+    if (k < n_eq_ + n_in_) {
+      sl = slack_in_[k - n_eq_];
+    } else {
+      const int b = k - n_eq_ - n_in_;
+      sl = (b % 2 == 0) ? candidate[b / 2] - (*lo_)[b / 2] : (*hi_)[b / 2] - candidate[b / 2];
+    }
+    if (sl < -kViolation) return false;
+  }
+  x = std::move(candidate);
+  u_.head(q) = active_u_;
+  return true;
+}
+
+void DenseQpSolver::collect_multipliers() {
+  lambda_eq_.setZero(n_eq_);
+  lambda_in_.setZero(n_in_);
+  lambda_bound_.setZero(n_);
+  for (int pos = 0; pos < iq_; ++pos) {
+    const int k = active_[static_cast<std::size_t>(pos)];
+    if (k < n_eq_) {
+      lambda_eq_[k] = u_[pos];
+    } else if (k < n_eq_ + n_in_) {
+      lambda_in_[k - n_eq_] = u_[pos];
+    } else {
+      const int b = k - n_eq_ - n_in_;
+      lambda_bound_[b / 2] += (b % 2 == 0) ? u_[pos] : -u_[pos];
+    }
+  }
+}
+
 QpStatus DenseQpSolver::solve(const Eigen::MatrixXd& H, const Eigen::VectorXd& g, const Eigen::MatrixXd& A_eq,
                               const Eigen::VectorXd& b_eq, const Eigen::MatrixXd& A_in,
                               const Eigen::VectorXd& b_in, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
@@ -193,6 +256,16 @@ QpStatus DenseQpSolver::solve(const Eigen::MatrixXd& H, const Eigen::VectorXd& g
                      cached_H_.cols() == H.cols() && cached_A_eq_.rows() == A_eq.rows() &&
                      cached_A_eq_.cols() == A_eq.cols() && cached_H_ == H && cached_A_eq_ == A_eq;
   cache_valid_ = false;
+  const bool same_active_set = reuse && last_active_set_valid_ && cached_A_in_.rows() == A_in.rows() &&
+                               cached_A_in_.cols() == A_in.cols() && cached_A_in_ == A_in && static_cast<int>(active_.size()) == n + 1;
+  last_active_set_valid_ = false;
+  if (same_active_set && solve_on_last_active_set(g, x)) {
+    iterations_ = 0;
+    cache_valid_ = true;  // H and A_eq unchanged; J, R and the active set stay those of this solution
+    last_active_set_valid_ = true;
+    collect_multipliers();
+    return QpStatus::optimal;
+  }
   if (!reuse) {
     factors_cached_ = false;
     llt_.compute(H);
@@ -325,19 +398,11 @@ QpStatus DenseQpSolver::solve(const Eigen::MatrixXd& H, const Eigen::VectorXd& g
     }
   }
 
-  lambda_eq_.setZero(n_eq_);
-  lambda_in_.setZero(n_in_);
-  lambda_bound_.setZero(n);
-  for (int pos = 0; pos < iq_; ++pos) {
-    const int k = active_[static_cast<std::size_t>(pos)];
-    if (k < n_eq_) {
-      lambda_eq_[k] = u_[pos];
-    } else if (k < n_eq_ + n_in_) {
-      lambda_in_[k - n_eq_] = u_[pos];
-    } else {
-      const int b = k - n_eq_ - n_in_;
-      lambda_bound_[b / 2] += (b % 2 == 0) ? u_[pos] : -u_[pos];
-    }
+  collect_multipliers();
+  if (cache_valid_ && factors_ready_) {
+    // A call with the same H, A_eq and A_in may start from this solution's active set.
+    cached_A_in_ = A_in;
+    last_active_set_valid_ = true;
   }
   return QpStatus::optimal;
 }

@@ -18,7 +18,12 @@
 // the block phase. A posture-sized QP without active inequalities: ~50 µs CPU in blocks, ~200 µs
 // one at a time (bench BM_DenseQp, 65 unknowns, 30 equalities, 70 rows; machine loaded).
 // Same H and A_eq as the previous call (the SQP's second-order correction): factors reused, the
-// Cholesky factor and QR and also J and R of the inequality phase (bit-identical results).
+// Cholesky factor and QR and also J and R of the inequality phase (bit-identical results). With
+// the same A_in too, the previous solution's active set is tried first: with the new right-hand
+// sides its equality-constrained minimum takes O(n²) from the final factors, and when it meets
+// the KKT conditions (multipliers >= 0, every other row satisfied) it is the optimum, the unique
+// one of a strictly convex QP, found without the active-set iterations (to round-off the point
+// the full method finds). Otherwise the full method runs.
 #pragma once
 
 #include <vector>
@@ -80,6 +85,15 @@ private:
   // added): a second-order correction QP copies them instead of forming them again.
   Eigen::MatrixXd cached_J_, cached_R_;
   bool factors_cached_ = false;
+  // The last call ended optimal with an inequality phase (J, R, active set of its solution), and
+  // its A_in: a call with the same H, A_eq and A_in first tries that active set (see solve).
+  bool last_active_set_valid_ = false;
+  Eigen::MatrixXd cached_A_in_;
+  Eigen::VectorXd active_rhs_, active_y_, active_w_, active_u_;
+  // x and the multipliers from the last active set with the new right-hand sides; false when
+  // that point is not the optimum (a multiplier < 0 or an inactive row violated).
+  bool solve_on_last_active_set(const Eigen::VectorXd& g, Eigen::VectorXd& x);
+  void collect_multipliers();
   Eigen::VectorXd d_, z_, r_, u_, np_;
   std::vector<int> active_;
   std::vector<char> is_active_, excluded_;

@@ -2,6 +2,7 @@
 #include "solver/posture/qp_solver.hpp"
 
 #include <limits>
+#include <algorithm>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -171,36 +172,56 @@ TEST(DenseQpSolver, BlockEqualityPhaseDetectsDependentEqualities) {
   EXPECT_LT((A2.transpose() * qp.equality_multipliers() - x).cwiseAbs().maxCoeff(), 1e-14);
 }
 
+// Relative difference of two vectors (0 when both are zero).
+double relative_difference(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  return (a - b).norm() / std::max(1.0, b.norm());
+}
+
 // A second call with the same H and A_eq (the SQP's second-order correction: new right-hand
-// sides) reuses the factors: bitwise the result of a fresh solver. A changed H is noticed.
+// sides) reuses the factors; with the same A_in it first tries the last solution's active set.
+// Either way the result is the fresh solver's (to round-off: the active-set shortcut solves the
+// same KKT system by another route). A changed H is noticed.
 TEST(DenseQpSolver, ReusedFactorsGiveTheFreshSolversResult) {
   std::mt19937 rng(21);
   mp::DenseQpSolver reused;
-  for (int trial = 0; trial < 6; ++trial) {
+  int shortcuts = 0, full_runs = 0;
+  for (int trial = 0; trial < 12; ++trial) {
     RandomQp q = random_qp(20, 6, 15, trial % 2 == 0 ? 0.1 : 1e3, 0.3, rng);
     Eigen::VectorXd x_first, x_reused, x_fresh;
     ASSERT_EQ(reused.solve(q.H, q.g, q.Ae, q.be, q.Ai, q.bi, q.lo, q.hi, x_first), mp::QpStatus::optimal);
-    const Eigen::VectorXd be2 = q.be + 0.05 * random_matrix(6, 1, rng);
-    const Eigen::VectorXd bi2 = q.bi - 0.05 * random_matrix(15, 1, rng).cwiseAbs();
-    ASSERT_EQ(reused.solve(q.H, q.g, q.Ae, be2, q.Ai, bi2, q.lo, q.hi, x_reused), mp::QpStatus::optimal);
-    mp::DenseQpSolver fresh;
-    ASSERT_EQ(fresh.solve(q.H, q.g, q.Ae, be2, q.Ai, bi2, q.lo, q.hi, x_fresh), mp::QpStatus::optimal);
-    EXPECT_EQ(x_reused, x_fresh) << "trial " << trial;
-    EXPECT_EQ(reused.equality_multipliers(), fresh.equality_multipliers());
-    EXPECT_EQ(reused.inequality_multipliers(), fresh.inequality_multipliers());
-    EXPECT_EQ(reused.bound_multipliers(), fresh.bound_multipliers());
-    EXPECT_GT((x_reused - x_first).norm(), 1e-6);  // the right-hand sides did matter
     // The inequality phase ran (so its factors J and R were formed, then copied on reuse).
     EXPECT_GT(reused.inequality_multipliers().maxCoeff() + reused.bound_multipliers().cwiseAbs().maxCoeff(), 0.0) << "trial " << trial;
-    // A third call with the same H and A_eq copies the same J and R again.
+    // Small changes of the right-hand sides (the active set mostly stays) or large ones (it changes).
+    const double size = trial < 6 ? 1e-3 : 0.05;
+    const Eigen::VectorXd be2 = q.be + size * random_matrix(6, 1, rng);
+    const Eigen::VectorXd bi2 = q.bi - size * random_matrix(15, 1, rng).cwiseAbs();
+    ASSERT_EQ(reused.solve(q.H, q.g, q.Ae, be2, q.Ai, bi2, q.lo, q.hi, x_reused), mp::QpStatus::optimal);
+    (reused.iterations() == 0 ? shortcuts : full_runs) += 1;
+    mp::DenseQpSolver fresh;
+    ASSERT_EQ(fresh.solve(q.H, q.g, q.Ae, be2, q.Ai, bi2, q.lo, q.hi, x_fresh), mp::QpStatus::optimal);
+    EXPECT_LT(relative_difference(x_reused, x_fresh), 1e-11) << "trial " << trial;
+    EXPECT_LT(relative_difference(reused.equality_multipliers(), fresh.equality_multipliers()), 1e-10) << "trial " << trial;
+    EXPECT_LT(relative_difference(reused.inequality_multipliers(), fresh.inequality_multipliers()), 1e-10) << "trial " << trial;
+    EXPECT_LT(relative_difference(reused.bound_multipliers(), fresh.bound_multipliers()), 1e-10) << "trial " << trial;
+    EXPECT_GT((x_reused - x_first).norm(), size * 1e-3);  // the right-hand sides did matter
+    // A third call with the same H and A_eq: from the second call's active set or factors.
     const Eigen::VectorXd bi3 = q.bi + 0.02 * random_matrix(15, 1, rng).cwiseAbs();
     Eigen::VectorXd x_third, x_third_fresh;
     ASSERT_EQ(reused.solve(q.H, q.g, q.Ae, q.be, q.Ai, bi3, q.lo, q.hi, x_third), mp::QpStatus::optimal);
+    (reused.iterations() == 0 ? shortcuts : full_runs) += 1;
     mp::DenseQpSolver fresh3;
     ASSERT_EQ(fresh3.solve(q.H, q.g, q.Ae, q.be, q.Ai, bi3, q.lo, q.hi, x_third_fresh), mp::QpStatus::optimal);
-    EXPECT_EQ(x_third, x_third_fresh) << "trial " << trial;
-    EXPECT_EQ(reused.inequality_multipliers(), fresh3.inequality_multipliers());
-    // One entry of H changed, same sizes: factored again.
+    EXPECT_LT(relative_difference(x_third, x_third_fresh), 1e-11) << "trial " << trial;
+    EXPECT_LT(relative_difference(reused.inequality_multipliers(), fresh3.inequality_multipliers()), 1e-10) << "trial " << trial;
+    // A changed A_in (same H, A_eq): the last active set is not tried; the fresh result.
+    Eigen::MatrixXd Ai2 = q.Ai;
+    Ai2(0, 0) += 0.25;
+    Eigen::VectorXd x_ai, x_ai_fresh;
+    ASSERT_EQ(reused.solve(q.H, q.g, q.Ae, q.be, Ai2, bi3, q.lo, q.hi, x_ai), mp::QpStatus::optimal);
+    mp::DenseQpSolver fresh4;
+    ASSERT_EQ(fresh4.solve(q.H, q.g, q.Ae, q.be, Ai2, bi3, q.lo, q.hi, x_ai_fresh), mp::QpStatus::optimal);
+    EXPECT_EQ(x_ai, x_ai_fresh) << "trial " << trial;
+    // One entry of H changed, same sizes: factored again, bitwise the fresh result.
     q.H(3, 5) = q.H(5, 3) = q.H(3, 5) + 0.5;
     Eigen::VectorXd x_changed, x_changed_fresh;
     ASSERT_EQ(reused.solve(q.H, q.g, q.Ae, be2, q.Ai, bi2, q.lo, q.hi, x_changed), mp::QpStatus::optimal);
@@ -209,4 +230,7 @@ TEST(DenseQpSolver, ReusedFactorsGiveTheFreshSolversResult) {
     EXPECT_EQ(x_changed, x_changed_fresh) << "trial " << trial;
     EXPECT_GT((x_changed - x_reused).norm(), 1e-6);
   }
+  // Both routes were taken.
+  EXPECT_GT(shortcuts, 0);
+  EXPECT_GT(full_runs, 0);
 }
