@@ -466,8 +466,9 @@ PostureResult PostureSolver::solve(const PostureProblem& problem, const PostureS
     }
   }
   if (trace)
-    std::fprintf(stderr, "posture solve end: converged %d feasible %d iterations %d note '%s'\n", outcome.converged ? 1 : 0,
-                 outcome.feasible ? 1 : 0, result.iterations, outcome.note.c_str());
+    std::fprintf(stderr, "posture solve end: converged %d feasible %d iterations %d soc %d qn updates %d resets %d note '%s'\n",
+                 outcome.converged ? 1 : 0, outcome.feasible ? 1 : 0, result.iterations, outcome.second_order_corrections,
+                 outcome.quasi_newton_updates, outcome.quasi_newton_resets, outcome.note.c_str());
   if (outcome.converged && outcome.feasible) {
     result.status = PostureStatus::converged;
     result.message = "converged";
