@@ -41,8 +41,11 @@ summary+=("scripts: ${line:-the runner did not finish (exit $script_rc)}")
 [ "$script_rc" -eq 0 ] || status=1
 
 echo "== AddressSanitizer + UndefinedBehaviorSanitizer build (unit tests)  [$(elapsed)]"
-cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMARIONETTE_SANITIZE=ON \
-  -DMARIONETTE_BENCH=OFF -DMARIONETTE_WERROR=ON >/dev/null
+# -O1 -g1 (line tables only): ASan's recommended level, and the reports keep file:line. Compile time
+# of one Eigen-heavy file under the sanitizers (posture_evaluator.cpp, 14 Dec): -O2 -g 149 s,
+# -O2 -g1 87 s, -O1 -g1 64 s.
+cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
+  -DMARIONETTE_SANITIZE=ON -DMARIONETTE_BENCH=OFF -DMARIONETTE_WERROR=ON >/dev/null
 cmake --build build-asan -j "$jobs"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   run_ctest sanitizers build-asan -L unit || status=1
