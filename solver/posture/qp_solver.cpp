@@ -196,7 +196,8 @@ bool DenseQpSolver::solve_on_last_active_set(const Eigen::VectorXd& g, Eigen::Ve
   active_u_ = R.solve(active_y_.head(q) + active_w_.head(q));
   for (int pos = n_eq_; pos < q; ++pos)
     if (!(active_u_[pos] >= 0.0)) return false;
-  Eigen::VectorXd candidate = J_ * active_y_;
+  Eigen::VectorXd& candidate = active_x_;  // workspace: no allocation once sized
+  candidate.noalias() = J_ * active_y_;
   if (!candidate.allFinite()) return false;
   slack_in_.noalias() = *A_in_ * candidate;
   slack_in_ -= *b_in_;
@@ -212,7 +213,7 @@ bool DenseQpSolver::solve_on_last_active_set(const Eigen::VectorXd& g, Eigen::Ve
     }
     if (sl < -kViolation) return false;
   }
-  x = std::move(candidate);
+  x = candidate;
   u_.head(q) = active_u_;
   return true;
 }

@@ -89,7 +89,7 @@ private:
   // its A_in: a call with the same H, A_eq and A_in first tries that active set (see solve).
   bool last_active_set_valid_ = false;
   Eigen::MatrixXd cached_A_in_;
-  Eigen::VectorXd active_rhs_, active_y_, active_w_, active_u_;
+  Eigen::VectorXd active_rhs_, active_y_, active_w_, active_u_, active_x_;
   // x and the multipliers from the last active set with the new right-hand sides; false when
   // that point is not the optimum (a multiplier < 0 or an inactive row violated).
   bool solve_on_last_active_set(const Eigen::VectorXd& g, Eigen::VectorXd& x);
