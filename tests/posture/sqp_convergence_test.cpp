@@ -182,8 +182,8 @@ TEST(SqpConvergence, SameStartSameIterates) {
 
 // A solve from a feasible start never ends worse than it began: cut short after 1, 2, ... SQP
 // iterations (where an iterate may still violate a curved row by more than its tolerance), it
-// returns a feasible point — its best feasible iterate when the last one is not — and its cost
-// is not above the start's. (family_loads without feedback: female95's grasp lock started
+// returns a feasible point — its best feasible iterate when the last one is not, whose cost is
+// not above the start's. (family_loads without feedback: female95's grasp lock started
 // feasible, took a large first step over the gaze cone and the clearance rows, and the
 // restoration phase stopped "stuck at a minimum of the constraint violation".)
 TEST(SqpConvergence, AFeasibleStartIsNeverLeftForAnInfeasibleEnd) {
@@ -195,6 +195,20 @@ TEST(SqpConvergence, AFeasibleStartIsNeverLeftForAnInfeasibleEnd) {
   held.weights.previous_posture = 200.0;
   const mp::PostureResult start = solver.solve(held);
   ASSERT_TRUE(start.ok()) << start.message;
+  // The start's cost in the problem solved, evaluated as run() sets it up.
+  double start_cost = 0.0;
+  {
+    auto compiled = mp::detail::PostureEvaluator::compile(m, push_problem(120.0));
+    ASSERT_TRUE(compiled.has_value());
+    mp::detail::PostureEvaluator ev(m, std::move(compiled.value()));
+    ev.set_previous_configuration(start.configuration);
+    Eigen::VectorXd contact0 = start.contact_variables;
+    if (contact0.size() != ev.contact_variable_count()) contact0 = ev.default_contact_variables(start.configuration);
+    Eigen::VectorXd z0;
+    ev.to_scaled(start.configuration, contact0, z0);
+    ASSERT_TRUE(ev.evaluate(z0, false));
+    start_cost = ev.cost;
+  }
   int fallbacks = 0;
   for (int limit = 1; limit <= 6; ++limit) {
     SCOPED_TRACE("max_iterations " + std::to_string(limit));
@@ -204,7 +218,10 @@ TEST(SqpConvergence, AFeasibleStartIsNeverLeftForAnInfeasibleEnd) {
     EXPECT_TRUE(first.outcome.feasible) << first.outcome.note;
     EXPECT_LE(first.worst_equality, 1e-7);
     EXPECT_LE(first.worst_inequality, 1e-7);
-    if (first.outcome.returned_best_feasible) ++fallbacks;
+    if (first.outcome.returned_best_feasible) {
+      ++fallbacks;
+      EXPECT_LE(first.cost, start_cost);  // the best feasible iterate: the start is one of them
+    }
   }
   EXPECT_GT(fallbacks, 0);  // the limits do cut a solve between feasible iterates (6 of 6 today)
 }
