@@ -641,7 +641,9 @@ ScriptResult finish_isolated(IsolatedChild& child, bool timed_out) {
 }
 
 // Runs `scripts` isolated, up to `jobs` children at a time, all forked from this one thread
-// (no worker threads: see start_isolated). `done(i, result)` is called as each script ends.
+// (no worker threads: see start_isolated). Each child runs run_script and sends its result as
+// JSON through a pipe; a child still running after its timeout (the script's `# timeout:`, else
+// options.timeout_seconds) is killed (SIGKILL). `done(i, result)` is called as each script ends.
 void run_isolated(const std::vector<std::string>& scripts, const TestOptions& options, std::size_t jobs,
                   const std::function<void(std::size_t, ScriptResult)>& done) {
   std::vector<std::pair<std::size_t, IsolatedChild>> running;
@@ -701,12 +703,6 @@ void run_isolated(const std::vector<std::string>& scripts, const TestOptions& op
 }
 
 }  // namespace
-
-ScriptResult run_script_isolated(const std::string& path, const TestOptions& options) {
-  ScriptResult result;
-  run_isolated({path}, options, 1, [&](std::size_t, ScriptResult r) { result = std::move(r); });
-  return result;
-}
 
 std::string result_line(const ScriptResult& r, bool show_time) {
   std::string line = test_status_name(r.status);

@@ -86,9 +86,6 @@ std::vector<std::string> discover_scripts(const std::vector<std::string>& paths,
 bool filter_matches(const std::string& pattern, const std::string& path);
 
 ScriptResult run_script(const std::string& path, const TestOptions& options);
-// run_script in a forked child; the result comes back as JSON through a pipe. A child still running
-// after the timeout (the script's `# timeout:`, else options.timeout_seconds) is killed (SIGKILL).
-ScriptResult run_script_isolated(const std::string& path, const TestOptions& options);
 
 // The JUnit XML of a suite (one <testsuite name="marionette">, one <testcase> per script).
 std::string junit_xml(const std::vector<ScriptResult>& results);
