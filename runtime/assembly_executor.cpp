@@ -142,6 +142,7 @@ struct Step {
   std::optional<Isometry3d> path_target;            // the path's point when clip_target was shifted from it
   bool relax_two_hands = false;                     // a two-hand clip within the tolerance per hand (Impl::solve)
   bool bound_steps = true;                          // sliding feet travel at most kFootSpeed·dt per frame
+  bool explain_infeasibility = true;                // posture::SolverSettings (off when Impl::solve retries)
   double tolerance = 0.0;
   std::vector<std::pair<Reach, Isometry3d>> reach;  // reaching hands and their grip targets
   double reach_tolerance = 0.0;                     // m the grip may leave the straight approach line
@@ -1005,19 +1006,27 @@ NextResult AssemblyExecutor::Impl::solve_rolling(const Step& step, Frame& frame)
 }
 
 NextResult AssemblyExecutor::Impl::solve(const Step& step, Frame& frame) {
-  NextResult r = solve_two_hands(step, frame);
   bool sliding = false;
   for (const Body& b : st.bodies) sliding = sliding || b.feet_sliding;
-  if (r.kind != NextKind::failed || !sliding || !step.bound_steps) return r;
+  const bool retried = sliding && step.bound_steps;
   // The step bound of sliding feet is a wish (no walking model): a frame that is infeasible with
-  // it is solved again with the feet free to go anywhere on the floor.
+  // it is solved again with the feet free to go anywhere on the floor. The bounded attempt is not
+  // explained (the posture solver's infeasibility stages: the hose at 10 MPa in hose_sweep spent
+  // 250 of its lock frame's 650 iterations on them); when the free feet fail too, theirs is.
+  Step bounded = step;
+  bounded.explain_infeasibility = !retried;
+  NextResult r = solve_two_hands(bounded, frame);
+  if (r.kind != NextKind::failed || !retried) return r;
   Step free_feet = step;
   free_feet.bound_steps = false;
   Frame f;
   f.index = frame.index;
   f.operation = frame.operation;
   NextResult r2 = solve_two_hands(free_feet, f);
-  if (r2.kind == NextKind::failed) return r;
+  if (r2.kind == NextKind::failed) {
+    frame = std::move(f);
+    return r2;
+  }
   f.notes.push_back("the feet stepped further than " + num(std::max(kFootStep, kFootSpeed * step.dt) * 1000, 3) +
                     " mm in this frame (infeasible within that step: " + r.message + ")");
   frame = std::move(f);
@@ -1133,6 +1142,7 @@ NextResult AssemblyExecutor::Impl::solve_once(const Step& step, Frame& frame, bo
     p.world = &world;
     p.clearance.margin = 0.005;
     p.weights.previous_posture = 0.5;
+    p.settings.explain_infeasibility = step.explain_infeasibility;
     for (int f = 0; f < 2; ++f) {
       const FootPlace& fp = b.feet[static_cast<std::size_t>(f)];
       const double floor = scene->floor_z.value_or(0.0);

@@ -18,6 +18,14 @@ namespace marionette::posture::detail {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// The previous frame's quasi-Newton model is used only from a start this close to feasible (L1
+// violation of the merit, scaled units: 0.1 ≈ 17 cm of target distance summed over the rows for a
+// 1.75 m manikin). A frame-to-frame step of a guided motion starts at 0.005–0.01; a start far
+// from feasible (sliding_ring's frame 4 at 0.6, a restoration phase) is another problem, where
+// the carried curvature led to another local optimum (comfort 4.73 instead of 0.77). Measured
+// over the seven examples: limits 0.05, 0.1 and 0.2 gave 21 550, 21 428 and 21 841 posture
+// iterations (cold: 23 284).
+constexpr double kWarmModelViolation = 0.1;
 
 double row_tolerance(RowKind kind, const SolverSettings& s, double length) {
   switch (kind) {
@@ -188,10 +196,19 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
   // fail the line search (from neutral, two hand targets: 87 iterations with it, 15 without,
   // 17 deferred; that start also takes an elastic step first, which now ends the correction: 15).
   if (quasi_newton && violation() > 1.0) qn_deferred = true;
+  // A warm correction: the previous frame's S (a similar problem a small step away), so that the
+  // first steps already have the curvature Gauss–Newton leaves out (the hand loads' large torque
+  // residuals, the balance rows' multipliers). Not at a cold start, where it was learnt elsewhere.
+  // The previous solve's model B is carried, not its S: B was positive definite there, while
+  // H_GN(z0) + S of another problem often is not (the hose at 10 MPa: 50 of 59 warm starts).
+  bool warm_model = quasi_newton && violation() <= kWarmModelViolation && options.initial_model != nullptr && options.initial_model->rows() == n &&
+                    options.initial_model->cols() == n && options.initial_model->allFinite();
+  Eigen::MatrixXd B_used;  // the last corrected model (without the Levenberg damping)
   // The best feasible iterate (lowest cost; the start included): a solve that wanders off a
   // feasible start into a region its linear model cannot get back out of (a large first step
   // over curved rows, then a restoration phase stuck at a minimum of the violation: family_loads
   // without feedback, female95's grasp lock) returns it instead of failing.
+  std::vector<double> lv_objective;  // least-violation mode: the objective after each accepted step
   Eigen::VectorXd best_z;
   double best_cost = std::numeric_limits<double>::infinity();
   const auto remember_if_feasible = [&]() {
@@ -221,6 +238,10 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
     }
     add_guided_curvature(ev, lambda_in, frame_J, point_J, H);
     corrected = false;
+    if (warm_model) {
+      warm_model = false;
+      S = *options.initial_model - H;
+    }
     if (quasi_newton) {
       if (qn_pending) {
         qn_pending = false;
@@ -239,10 +260,13 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
           ++out.quasi_newton_updates;
         }
       }
-      corrected = out.quasi_newton_updates > 0;
+      corrected = !S.isZero(0.0);
       if (corrected) {
         H_gauss_newton = H;
         H += S;
+        B_used = H;
+      } else {
+        B_used.resize(0, 0);
       }
       g_prev = ev.gradient;
       A_eq_prev = ev.equality_jacobian;
@@ -261,8 +285,10 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
       // The correction is dropped (pure Gauss–Newton again, accumulated anew).
       S.setZero();
       ++out.quasi_newton_resets;
+      if (trace) std::fprintf(stderr, "   qn reset: not positive definite (it %d)\n", it);
       corrected = false;
       H = H_gauss_newton;
+      B_used.resize(0, 0);
       H.diagonal().array() += damping;
       status = qp.solve(H, g, A_hard, b_eq, ev.inequality_jacobian, b_in, lo, hi, d);
     }
@@ -355,6 +381,16 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
       for (int r = 0; r < ev.inequalities(); ++r) v_lin += std::max(0.0, -g_lin[r] - 0.5 * in_tol[r]);
       slope = -(v0 - v_lin);
     }
+    // Stationary within tolerance (the test of a rejected step below, made before the line search
+    // when the QP step is no descent of the merit): such a step is accepted only by rounding, after
+    // ~20 halvings, each an evaluation with every clearance query. Measured on wiring_harness:
+    // 68 of 106 solves ended that way.
+    if (!restoration && slope >= 0.0 && hard_feasible() &&
+        std::abs(g.dot(d)) <= settings.optimality_tolerance * std::max(1.0, std::abs(f0))) {
+      if (trace) std::fprintf(stderr, "sqp it %d stationary before the line search: slope %.3e g.d %.3e f %.9g\n", it, slope, g.dot(d), f0);
+      out.converged = true;
+      break;
+    }
     double alpha = 1.0;
     bool accepted = false;
     for (int ls = 0; ls < 30; ++ls) {
@@ -406,10 +442,13 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
       }
       alpha *= 0.5;
     }
-    if (trace)
-      std::fprintf(stderr, "sqp%s it %d f %.9g viol %.3e |d| %.3e alpha %.3g damping %.1e rho %.2g%s%s\n",
-                   lv ? "(lv)" : "", it, f0, v0, d.cwiseAbs().maxCoeff(), accepted ? alpha : 0.0, damping, rho,
-                   restoration ? " restoration" : "", accepted ? "" : " rejected");
+    if (trace) {
+      Eigen::Index largest = 0;
+      const double d_max = d.cwiseAbs().maxCoeff(&largest);
+      std::fprintf(stderr, "sqp%s it %d f %.9g viol %.3e |d| %.3e (%s) alpha %.3g damping %.1e rho %.2g%s%s\n",
+                   lv ? "(lv)" : "", it, f0, v0, d_max, ev.variable_name(static_cast<int>(largest)).c_str(), accepted ? alpha : 0.0,
+                   damping, rho, restoration ? " restoration" : "", accepted ? "" : " rejected");
+    }
     if (!accepted) {
       // No decrease along the QP direction: more damping (a shorter, steeper step) next time.
       ev.evaluate(z, true);
@@ -429,7 +468,9 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
       damping = std::max(10.0 * damping, 1e-4);
       if (quasi_newton && !S.isZero(0.0)) {
         S.setZero();  // the corrected model was trusted too far: Gauss–Newton, accumulated anew
+        B_used.resize(0, 0);
         ++out.quasi_newton_resets;
+        if (trace) std::fprintf(stderr, "   qn reset: rejected step\n");
       }
       if (damping > 1e6) {
         out.note = restoration ? "no step reduces the constraint violation" : "line search failed";
@@ -462,7 +503,9 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
     // A step the line search had to cut also drops the correction (accumulated anew from here).
     if (quasi_newton && alpha < 0.25 && !S.isZero(0.0)) {
       S.setZero();
+      B_used.resize(0, 0);
       ++out.quasi_newton_resets;
+      if (trace) std::fprintf(stderr, "   qn reset: cut step\n");
     }
     if (alpha < 0.25)
       damping = std::min(1e3, std::max(10.0 * damping, 1e-6));
@@ -484,6 +527,23 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
                 (alpha == 1.0 && std::abs(f0 - f1) <= decrease_tol * (lv ? std::abs(f1) : std::max(1.0, std::abs(f1)))))) {
       out.converged = true;
       break;
+    } else if (lv) {
+      // The soft rows met within their tolerances: the least violation is zero, reached. (Before,
+      // the solve went on minimising ε·comfort at a feasible point until the iteration limit:
+      // every rescue in the examples took 200 iterations, feasible after 8.)
+      bool met = hard_feasible();
+      for (int r = 0; r < ev.equalities() && met; ++r) met = soft[r] == 0.0 || std::abs(ev.equality[r]) <= eq_tol[r];
+      // Or the violation has stalled: less than 0.1 % decrease over the last 10 accepted steps (the
+      // least violation of an infeasible problem, known well enough to explain it; the hose at
+      // 10 MPa in hose_sweep crept on by 1e-6 per step for 150 steps to the limit).
+      lv_objective.push_back(f1);
+      const std::size_t k = lv_objective.size();
+      const bool stalled = k > 10 && f1 > (1.0 - 1e-3) * lv_objective[k - 11];
+      if (met || stalled) {
+        if (trace) std::fprintf(stderr, "sqp(lv) it %d stops: %s\n", it, met ? "the soft rows are met" : "stalled");
+        out.converged = true;
+        break;
+      }
     }
   }
   if (!lv) out.feasible = feasible(ev, eq_tol, in_tol);
@@ -510,6 +570,7 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
     }
   }
   if (out.iterations >= max_iterations && !out.converged && out.note.empty()) out.note = "iteration limit";
+  if (quasi_newton && out.converged && out.feasible && B_used.rows() == n) out.quasi_newton_model = std::move(B_used);
   return out;
 }
 
@@ -583,14 +644,22 @@ bool feasible(const PostureEvaluator& ev, const Eigen::VectorXd& eq_tol, const E
   return ok;
 }
 
-OptimizerOutcome run_sqp(PostureEvaluator& evaluator, Eigen::VectorXd& z) {
-  // MARIONETTE_POSTURE_QUASI_NEWTON=0: pure Gauss–Newton (A/B measurements).
+OptimizerOutcome run_sqp(PostureEvaluator& evaluator, Eigen::VectorXd& z) { return run_sqp(evaluator, z, nullptr); }
+
+OptimizerOutcome run_sqp(PostureEvaluator& evaluator, Eigen::VectorXd& z, const Eigen::MatrixXd* initial_model) {
+  // MARIONETTE_POSTURE_QUASI_NEWTON=0: pure Gauss–Newton (A/B measurements);
+  // MARIONETTE_POSTURE_WARM_CORRECTION=0: every solve starts its correction from zero.
   static const bool gauss_newton_only = [] {
     const char* v = std::getenv("MARIONETTE_POSTURE_QUASI_NEWTON");
     return v != nullptr && std::string(v) == "0";
   }();
+  static const bool cold_correction = [] {
+    const char* v = std::getenv("MARIONETTE_POSTURE_WARM_CORRECTION");
+    return v != nullptr && std::string(v) == "0";
+  }();
   SqpOptions options;
   options.quasi_newton = !gauss_newton_only;
+  if (!cold_correction) options.initial_model = initial_model;
   return sqp(evaluator, z, nullptr, 1.0, options);
 }
 

@@ -30,6 +30,9 @@ struct OptimizerOutcome {
   // Multipliers of the last QP (>= 0): which inequalities and bounds hold the solution back.
   Eigen::VectorXd inequality_multipliers;
   Eigen::VectorXd bound_multipliers;  // + lower, - upper
+  // The damped-BFGS correction S at the end of a converged solve (scaled variables, n × n), for
+  // SqpOptions::initial_model of the next, similar solve; empty when there is none.
+  Eigen::MatrixXd quasi_newton_model;
 };
 
 // Per-row tolerances in scaled units, from the solver settings.
@@ -47,11 +50,16 @@ struct SqpOptions {
   // is set (pure Gauss–Newton, for A/B measurements).
   bool quasi_newton = true;
   bool check_hessian = false;  // record min_model_eigenvalue (an eigen-decomposition per update)
+  // A correction S to start from (OptimizerOutcome::quasi_newton_model of the previous frame's
+  // solve) instead of zero; ignored unless n × n and finite, and dropped at a cold start.
+  const Eigen::MatrixXd* initial_model = nullptr;
 };
 
 // Eigen SQP, Gauss–Newton Hessian (optionally with a damped-BFGS correction). z is the start
 // (clamped into the bounds) and the result.
 OptimizerOutcome run_sqp(PostureEvaluator& evaluator, Eigen::VectorXd& z);
+// The same, starting the correction from initial_model (may be null or empty).
+OptimizerOutcome run_sqp(PostureEvaluator& evaluator, Eigen::VectorXd& z, const Eigen::MatrixXd* initial_model);
 OptimizerOutcome run_sqp(PostureEvaluator& evaluator, Eigen::VectorXd& z, const SqpOptions& options);
 // NLopt SLSQP through the C API; the result is re-checked for feasibility (nlopt#552).
 OptimizerOutcome run_slsqp(PostureEvaluator& evaluator, Eigen::VectorXd& z);

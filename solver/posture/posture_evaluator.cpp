@@ -434,6 +434,11 @@ void PostureEvaluator::build_layout() {
   previous_q_ = model_->neutral_configuration();
 }
 
+std::string PostureEvaluator::variable_name(int i) const {
+  if (i < n_q_) return model_->joint_name(i);
+  return "contact " + std::to_string(i - n_q_);
+}
+
 void PostureEvaluator::to_scaled(const Eigen::VectorXd& q, const Eigen::VectorXd& contact, Eigen::VectorXd& z) const {
   z.resize(n_z_);
   z.head(n_q_) = q.cwiseQuotient(z_scale_.head(n_q_));

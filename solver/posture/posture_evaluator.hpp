@@ -119,6 +119,8 @@ public:
   void to_scaled(const Eigen::VectorXd& q, const Eigen::VectorXd& contact, Eigen::VectorXd& z) const;
   void from_scaled(const Eigen::VectorXd& z, Eigen::VectorXd& q, Eigen::VectorXd& contact) const;
   int contact_variable_count() const { return n_z_ - n_q_; }
+  // "joint <name>" for a joint variable, "contact <i>" for a contact unknown (traces).
+  std::string variable_name(int i) const;
   // A start for the contact variables: the weight (plus vertical loads) shared by the feet.
   Eigen::VectorXd default_contact_variables(const Eigen::VectorXd& q);
   void set_previous_configuration(const Eigen::VectorXd& q) { previous_q_ = q; }

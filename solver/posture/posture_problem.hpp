@@ -152,6 +152,11 @@ struct SolverSettings {
   double force_tolerance = 1e-7;     // balance residual, fraction of mg (and mg·stature for moments)
   double optimality_tolerance = 1e-6;  // relative cost decrease / step size at convergence
   double wall_time_limit = 10.0;  // s, a safety net only: reported when hit, results not deterministic
+  // Explain an infeasible problem (why: reach, balance, what blocks it; least-violation stages that
+  // cost as much as the solve). Off for an attempt the caller retries in another form anyway (the
+  // executor's sliding feet within their step bound): the result is then `infeasible` with the
+  // worst residual of the least-violation point and no `infeasibility` list.
+  bool explain_infeasibility = true;
 };
 
 struct PostureProblem {
@@ -175,6 +180,9 @@ struct PostureStart {
   Eigen::VectorXd configuration;  // size dof(), or empty = neutral standing at the feet's centroid
   Eigen::VectorXd contact_variables;  // as PostureResult::contact_variables, or empty
   Eigen::VectorXd previous_configuration;  // for ComfortWeights::previous_posture; empty = start
+  // PostureResult::quasi_newton_model of the previous, similar solve (the SQP starts its
+  // quasi-Newton correction from it), or empty. Used only when its size fits the problem.
+  Eigen::MatrixXd quasi_newton_model;
 };
 
 }  // namespace marionette::posture

@@ -72,6 +72,9 @@ struct PostureResult {
 
   Eigen::VectorXd configuration;      // θ, size dof()
   Eigen::VectorXd contact_variables;  // the solver's contact unknowns (for a warm start)
+  // The SQP's quasi-Newton correction of its Gauss–Newton model at the converged result (scaled
+  // variables; for a warm start of the next frame's solve), or empty.
+  Eigen::MatrixXd quasi_newton_model;
   std::vector<ContactWrenchResult> contacts;
   Eigen::VectorXd joint_torques;  // manikin backward pass at the result, size dof()
   Eigen::VectorXd joint_loads;    // torque / strength (0 for the exterior root)

@@ -34,6 +34,7 @@ PostureStart warm_start(const PostureResult& previous) {
   s.configuration = previous.configuration;
   s.contact_variables = previous.contact_variables;
   s.previous_configuration = previous.configuration;
+  s.quasi_newton_model = previous.quasi_newton_model;
   return s;
 }
 
@@ -416,9 +417,10 @@ PostureResult PostureSolver::solve(const PostureProblem& problem, const PostureS
     const_cast<Eigen::VectorXd&>(ev.upper_bounds())[j] = z[j];
   }
 
+  const Eigen::MatrixXd* initial_model = start.quasi_newton_model.size() > 0 ? &start.quasi_newton_model : nullptr;
   const auto optimise = [&](Eigen::VectorXd& zz) {
     return problem.settings.optimizer == OptimizerKind::nlopt_slsqp ? detail::run_slsqp(ev, zz)
-                                                                     : detail::run_sqp(ev, zz);
+                                                                     : detail::run_sqp(ev, zz, initial_model);
   };
   static const bool trace = std::getenv("MARIONETTE_POSTURE_TRACE") != nullptr;
   if (trace) {
@@ -449,10 +451,45 @@ PostureResult PostureSolver::solve(const PostureProblem& problem, const PostureS
     const Eigen::VectorXd in_tol = detail::inequality_tolerances(ev);
     if (detail::feasible(ev, 100.0 * eq_tol, 100.0 * in_tol)) {
       z = z_lv;
+      initial_model = nullptr;  // learnt along the path that failed
       outcome = optimise(z);
       result.iterations += outcome.iterations;
       result.evaluations += outcome.evaluations;
       result.wall_time_limit_hit = result.wall_time_limit_hit || outcome.wall_time_limit_hit;
+    } else if (!problem.settings.explain_infeasibility) {
+      // Not explained (the caller retries another way): the least-violation point's worst row.
+      const RowGroup* worst = nullptr;
+      double worst_ratio = 0.0, worst_value = 0.0;
+      const auto consider = [&](const RowGroup& g, double violation, double tolerance) {
+        if (violation / tolerance > worst_ratio) {
+          worst_ratio = violation / tolerance;
+          worst_value = violation;
+          worst = &g;
+        }
+      };
+      for (const RowGroup& g : ev.equality_groups())
+        for (int r = g.first; r < g.first + g.count; ++r) consider(g, std::abs(ev.equality[r]), eq_tol[r]);
+      for (const RowGroup& g : ev.inequality_groups())
+        for (int r = g.first; r < g.first + g.count; ++r) consider(g, -ev.inequality[r], in_tol[r]);
+      std::ostringstream os;
+      os.precision(3);
+      os << "no posture meets every constraint";
+      if (worst != nullptr) {
+        os << " (closest: " << worst->name << " off by ";
+        switch (worst->kind) {
+          case RowKind::position:
+          case RowKind::length: os << format_metres(worst_value * ev.length_scale()); break;
+          case RowKind::angle: os << worst_value << " rad"; break;
+          case RowKind::force: os << worst_value * ev.force_scale() << " N"; break;
+          case RowKind::moment: os << worst_value * ev.force_scale() * ev.length_scale() << " N m"; break;
+        }
+        os << ")";
+      }
+      os << "; not explained further";
+      result.status = PostureStatus::infeasible;
+      result.message = os.str();
+      fill_result(ev, z_lv, result);
+      return result;
     } else {
       PostureResult diagnosis = result;
       diagnose(ev, z, diagnosis);  // from the optimiser's end point: feet held there, unlike z_lv
@@ -472,6 +509,7 @@ PostureResult PostureSolver::solve(const PostureProblem& problem, const PostureS
   if (outcome.converged && outcome.feasible) {
     result.status = PostureStatus::converged;
     result.message = "converged";
+    result.quasi_newton_model = std::move(outcome.quasi_newton_model);
     fill_result(ev, z, result);
     return result;
   }

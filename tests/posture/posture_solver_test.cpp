@@ -244,6 +244,28 @@ TEST(PostureSolver, UnreachableTargetIsReportedWithItsShortfall) {
   std::printf("reach boundary %.3f m; +0.12 m: %s; +0.16 m: %s\n", lo, r.message.c_str(), r2.message.c_str());
 }
 
+// SolverSettings::explain_infeasibility off (an attempt the caller retries another way): the same
+// verdict, infeasible, without the explaining stages — the message names the closest row of the
+// least-violation point, in SI units.
+TEST(PostureSolver, AnUnexplainedInfeasibleProblemIsStillInfeasibleAndNamesItsWorstRow) {
+  const mm::ManikinModel& m = default_manikin();
+  mp::PostureSolver solver(m);
+  mp::PostureProblem p = standing_problem(m);
+  p.frame_targets.push_back({"right hand", "right_hand_grip", pose(Eigen::Matrix3d::Identity(), {0.1, -0.2, 2.25}), mp::RotationFreedom::free});
+  const mp::PostureResult explained = solver.solve(p);
+  ASSERT_EQ(explained.status, mp::PostureStatus::infeasible);
+  ASSERT_FALSE(explained.infeasibility.empty());
+  p.settings.explain_infeasibility = false;
+  const mp::PostureResult unexplained = solver.solve(p);
+  EXPECT_EQ(unexplained.status, mp::PostureStatus::infeasible);
+  EXPECT_TRUE(unexplained.infeasibility.empty());
+  EXPECT_NE(unexplained.message.find("no posture meets every constraint (closest: right hand position off by"), std::string::npos)
+      << unexplained.message;
+  EXPECT_NE(unexplained.message.find(" m)"), std::string::npos) << unexplained.message;
+  std::printf("explained: %s (%d iterations); unexplained: %s (%d iterations)\n", explained.message.c_str(), explained.iterations,
+              unexplained.message.c_str(), unexplained.iterations);
+}
+
 TEST(PostureSolver, LoadOnBothHandsRaisesShoulderAndLumbarLoadsAndShiftsTheCentreOfPressure) {
   const mm::ManikinModel& m = default_manikin();
   mp::PostureSolver solver(m);

@@ -4,6 +4,7 @@
 // (the runtime's push frames: balance rows bilinear in the joint angles and the contact forces).
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 
 #include "posture_test_support.hpp"
@@ -26,7 +27,8 @@ struct SqpRun {
 };
 
 // One SQP solve of `p` through the evaluator, from `start` (empty: neutral at the feet).
-SqpRun run(const mp::PostureProblem& p, const mp::PostureResult* start, bool quasi_newton) {
+SqpRun run(const mp::PostureProblem& p, const mp::PostureResult* start, bool quasi_newton,
+           const Eigen::MatrixXd* initial_model = nullptr) {
   const mm::ManikinModel& m = default_manikin();
   auto compiled = mp::detail::PostureEvaluator::compile(m, p);
   EXPECT_TRUE(compiled.has_value());
@@ -54,6 +56,7 @@ SqpRun run(const mp::PostureProblem& p, const mp::PostureResult* start, bool qua
   mp::detail::SqpOptions options;
   options.quasi_newton = quasi_newton;
   options.check_hessian = true;
+  options.initial_model = initial_model;
   r.outcome = mp::detail::run_sqp(ev, r.z, options);
   EXPECT_TRUE(ev.evaluate(r.z, true));
   r.cost = ev.cost;
@@ -224,4 +227,107 @@ TEST(SqpConvergence, AFeasibleStartIsNeverLeftForAnInfeasibleEnd) {
     }
   }
   EXPECT_GT(fallbacks, 0);  // the limits do cut a solve between feasible iterates (6 of 6 today)
+}
+
+// The next frame's solve starts from the last one's quasi-Newton model B (Gauss–Newton part +
+// correction, positive definite where it was used) instead of relearning the curvature from zero:
+// the runtime's push frames under a hand load, where the Gauss–Newton model misses the large torque
+// residuals' curvature. Same optimum, the model stays positive definite, fewer iterations.
+TEST(SqpConvergence, TheLastFramesModelReachesTheSameOptimumInFewerIterations) {
+  mp::PostureSolver solver(default_manikin());
+  // 120 N reached from the 100 N solution (a solve from neutral standing is a cold start: its
+  // elastic first step ends the correction, it has no model to hand on).
+  const mp::PostureResult first = solver.solve(push_problem(100.0));
+  ASSERT_TRUE(first.ok()) << first.message;
+  const mp::PostureResult previous = solver.solve(push_problem(120.0), mp::warm_start(first));
+  ASSERT_TRUE(previous.ok()) << previous.message;
+  ASSERT_EQ(previous.quasi_newton_model.rows(), previous.quasi_newton_model.cols());
+  ASSERT_GT(previous.quasi_newton_model.rows(), 0) << "a converged quasi-Newton solve hands on its model";
+  // Symmetric positive definite: it was the QP's matrix (without the Levenberg damping).
+  const Eigen::MatrixXd& B = previous.quasi_newton_model;
+  EXPECT_LE((B - B.transpose()).cwiseAbs().maxCoeff(), 1e-9 * B.cwiseAbs().maxCoeff());
+  EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(B, Eigen::EigenvaluesOnly).eigenvalues()[0], 0.0);
+
+  for (double push : {125.0, 140.0}) {
+    SCOPED_TRACE(push);
+    const mp::PostureProblem next = push_problem(push);
+    const SqpRun gn = run(next, &previous, false);
+    const SqpRun cold = run(next, &previous, true);
+    const SqpRun warm = run(next, &previous, true, &previous.quasi_newton_model);
+    expect_same_optimum(gn, warm);
+    EXPECT_GT(warm.outcome.min_model_eigenvalue, 0.0);
+    std::printf("%.0f N from 120 N: Gauss-Newton %d, quasi-Newton from zero %d, from the last model %d iterations\n", push,
+                gn.outcome.iterations, cold.outcome.iterations, warm.outcome.iterations);
+  }
+
+  // As the runtime uses it: a push growing by 5 N per frame from 120 to 160 N, each frame warm
+  // started from the last, with and without the model handed on. The same postures (the same
+  // local optimum at each frame), fewer iterations in all.
+  mp::PostureResult with_model = previous, without_model = previous;
+  int iterations_with = 0, iterations_without = 0;
+  for (double push = 125.0; push <= 160.0; push += 5.0) {
+    SCOPED_TRACE(push);
+    mp::PostureStart a = mp::warm_start(with_model), b = mp::warm_start(without_model);
+    b.quasi_newton_model.resize(0, 0);
+    with_model = solver.solve(push_problem(push), a);
+    without_model = solver.solve(push_problem(push), b);
+    ASSERT_TRUE(with_model.ok() && without_model.ok()) << with_model.message << " / " << without_model.message;
+    EXPECT_NEAR(with_model.comfort.total, without_model.comfort.total, 1e-7 * without_model.comfort.total);
+    EXPECT_LE((with_model.configuration - without_model.configuration).cwiseAbs().maxCoeff(), 1e-3);
+    iterations_with += with_model.iterations;
+    iterations_without += without_model.iterations;
+  }
+  EXPECT_LT(iterations_with, iterations_without);
+  std::printf("120 -> 160 N in 5 N frames: %d iterations with the last frame's model, %d without\n", iterations_with,
+              iterations_without);
+}
+
+// A model that does not fit the problem (another variable count) is ignored: the iterates are
+// those of a solve without one, bit for bit.
+TEST(SqpConvergence, AModelOfAnotherSizeIsIgnored) {
+  mp::PostureSolver solver(default_manikin());
+  const mp::PostureResult previous = solver.solve(push_problem(120.0));
+  ASSERT_TRUE(previous.ok()) << previous.message;
+  const Eigen::MatrixXd wrong = Eigen::MatrixXd::Identity(7, 7);
+  const SqpRun plain = run(push_problem(140.0), &previous, true);
+  const SqpRun with_wrong = run(push_problem(140.0), &previous, true, &wrong);
+  EXPECT_EQ(plain.outcome.iterations, with_wrong.outcome.iterations);
+  EXPECT_TRUE(plain.z == with_wrong.z);
+}
+
+// A start far from feasible (neutral standing, hands 0.4 m from their targets) does not use the
+// model it is given: that curvature belongs to another posture (sliding_ring's frame 4 went to
+// another local optimum with it). Same iterates as without.
+TEST(SqpConvergence, AColdStartIgnoresTheModelItIsGiven) {
+  mp::PostureSolver solver(default_manikin());
+  const mp::PostureResult previous = solver.solve(push_problem(120.0));
+  ASSERT_TRUE(previous.ok()) << previous.message;
+  const SqpRun plain = run(push_problem(120.0), nullptr, true);
+  const SqpRun given = run(push_problem(120.0), nullptr, true, &previous.quasi_newton_model);
+  EXPECT_EQ(plain.outcome.iterations, given.outcome.iterations);
+  EXPECT_TRUE(plain.z == given.z);
+}
+
+// The least-violation solve (the search for a feasible point when the SQP ends infeasible) stops
+// once every soft row meets its tolerance. Before, it went on minimising ε·comfort at a feasible
+// point until the iteration limit (every rescue in the examples: 200 iterations, feasible after 8).
+TEST(SqpConvergence, LeastViolationStopsOnceTheConstraintsAreMet) {
+  const mm::ManikinModel& m = default_manikin();
+  const mp::PostureProblem p = push_problem(120.0);
+  auto compiled = mp::detail::PostureEvaluator::compile(m, p);
+  ASSERT_TRUE(compiled.has_value());
+  mp::detail::PostureEvaluator ev(m, std::move(compiled.value()));
+  Eigen::VectorXd q0 = m.neutral_configuration();
+  mm::place_standing(m, q0, Eigen::Vector3d::Zero(), 0.0);
+  ev.set_previous_configuration(q0);
+  Eigen::VectorXd z;
+  ev.to_scaled(q0, ev.default_contact_variables(q0), z);
+  const mp::detail::OptimizerOutcome lv =
+      mp::detail::run_least_violation(ev, z, Eigen::VectorXd::Ones(ev.equalities()), 1e-12);
+  ASSERT_TRUE(ev.evaluate(z, false));
+  const Eigen::VectorXd eq_tol = mp::detail::equality_tolerances(ev), in_tol = mp::detail::inequality_tolerances(ev);
+  EXPECT_TRUE(mp::detail::feasible(ev, eq_tol, in_tol));
+  EXPECT_TRUE(lv.converged);
+  EXPECT_LT(lv.iterations, p.settings.max_iterations / 2);
+  std::printf("least violation from neutral: feasible after %d iterations\n", lv.iterations);
 }
