@@ -26,8 +26,12 @@ std::string variant(const std::string& name, bool feedback, const std::string& m
   std::string text = read(src);
   if (!modulus.empty())
     for (std::size_t p = text.find("E: 8 MPa"); p != std::string::npos; p = text.find("E: 8 MPa", p)) text.replace(p, 8, "E: " + modulus);
+  std::string tag;  // "_10MPa" for the modulus "10 MPa"
+  for (char c : modulus)
+    if (c != ' ') tag += c;
+  if (!tag.empty()) tag = "_" + tag;
   if (feedback) {
-    const std::string out = std::string(MARIONETTE_EXAMPLES_DIR) + "/.bench_" + name + "_stiff.task";
+    const std::string out = std::string(MARIONETTE_EXAMPLES_DIR) + "/.bench_" + name + tag + ".task";
     std::ofstream(out) << text;
     return out;
   }
@@ -38,7 +42,7 @@ std::string variant(const std::string& name, bool feedback, const std::string& m
     const std::size_t brace = text.find('{', task);
     text.insert(brace + 1, "\n  feedback off");
   }
-  const std::string out = std::string(MARIONETTE_EXAMPLES_DIR) + "/.bench_" + name + (modulus.empty() ? "" : "_stiff") + "_nofeedback.task";
+  const std::string out = std::string(MARIONETTE_EXAMPLES_DIR) + "/.bench_" + name + tag + "_nofeedback.task";
   std::ofstream(out) << text;
   return out;
 }
@@ -70,9 +74,11 @@ void BM_Example(benchmark::State& state, const char* name, bool feedback) {
   if (!original) std::remove(file.c_str());
 }
 
-// The hose case at the stiffest modulus of hose_sweep.task (10 MPa), with and without feedback.
-void BM_StiffHose(benchmark::State& state, bool feedback) {
-  const std::string file = variant("hose_assembly", feedback, "10 MPa");
+// The hose case (hose_assembly.task, 8 MPa) at another modulus of hose_sweep.task, with and
+// without feedback: the sweep's moduli, each from the same start (the sweep itself runs them one
+// after another, each from where the last left the manikin).
+void BM_HoseModulus(benchmark::State& state, const char* modulus, bool feedback) {
+  const std::string file = variant("hose_assembly", feedback, modulus);
   run_example(state, file);
   std::remove(file.c_str());
 }
@@ -84,8 +90,14 @@ void BM_StiffHose(benchmark::State& state, bool feedback) {
   BENCHMARK_CAPTURE(BM_Example, name##_no_feedback, #name, false)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()
 
 EXAMPLE(hose_assembly);
-BENCHMARK_CAPTURE(BM_StiffHose, hose_10MPa_feedback, true)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
-BENCHMARK_CAPTURE(BM_StiffHose, hose_10MPa_no_feedback, false)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
+#define HOSE_AT(tag, modulus)                                                                                             \
+  BENCHMARK_CAPTURE(BM_HoseModulus, hose_##tag##_feedback, modulus, true)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime(); \
+  BENCHMARK_CAPTURE(BM_HoseModulus, hose_##tag##_no_feedback, modulus, false)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()
+
+HOSE_AT(2MPa, "2 MPa");
+HOSE_AT(4MPa, "4 MPa");
+HOSE_AT(6MPa, "6 MPa");
+HOSE_AT(10MPa, "10 MPa");  // the sweep's stiffest
 EXAMPLE(wiring_harness);
 EXAMPLE(sliding_ring);
 EXAMPLE(branched_harness);
