@@ -138,6 +138,7 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
   // in q) and the residuals' second derivatives. Not in least-violation mode (its objective
   // has no multipliers of those rows) and not after a restoration step.
   bool quasi_newton = options.quasi_newton && !lv;
+  bool resume_after_restoration = false;  // the correction ended by a restoration step, to resume
 
   Eigen::MatrixXd S, B;
   Eigen::VectorXd z_old(n), qn_s(n), qn_y(n), Bs(n), y_damped(n), g_prev(n), lambda_eq_step, lambda_in_step;
@@ -330,6 +331,12 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
         quasi_newton = false;
         qn_pending = false;
         S.setZero();
+        // After a short restoration phase (at most 2 elastic steps) the correction resumes, from
+        // zero, once an iterate is within 0.01 of feasible: hose_sweep's right-hand lock under the
+        // 4 MPa hose (one elastic step) crept on in a Gauss–Newton zig-zag to the 200-iteration
+        // limit; resumed, it converges in 18. sliding_ring's frame 4 (11 elastic steps) stays
+        // Gauss–Newton: resumed, it ended in the 4.73 optimum again.
+        resume_after_restoration = true;
       }
 
     }
@@ -489,6 +496,12 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
     ++out.evaluations;
     remember_if_feasible();
     if (qn_deferred && hard_feasible()) qn_deferred = false;
+    if (resume_after_restoration && !restoration && violation() <= 0.01 && out.restoration_steps <= 2) {
+      resume_after_restoration = false;
+      quasi_newton = true;
+      S.setZero();
+      qn_pending = false;
+    }
     if (quasi_newton && !restoration && !qn_deferred) {
       // y = ∇L(z + s) − ∇L(z) at the step's multipliers, ∇L = ∇f − A_eqᵀ λ_eq − A_inᵀ λ_in
       // (the bounds are linear: no curvature).

@@ -127,12 +127,14 @@ TEST(SqpConvergence, QuasiNewtonReachesTheGaussNewtonOptimumFromNeutral) {
   const SqpRun gn = run(p, nullptr, false), qn = run(p, nullptr, true);
   expect_same_optimum(gn, qn);
   // Neutral standing is a cold start (hands 0.4 m from their targets, start violation 3.9): its
-  // first step is an elastic (restoration) step, after which the solve stays pure Gauss–Newton —
-  // the same iterates. With the correction used on it the solve needed 87 iterations (steps cut
-  // after it learnt curvature on the long early steps).
+  // first step is an elastic (restoration) step, which ends the correction; it resumes, from zero,
+  // only once an iterate is within 0.01 of feasible. With the correction used on the long early
+  // steps the solve needed 87 iterations (steps cut after it learnt curvature there); now it takes
+  // about what Gauss–Newton takes (measured 17 against 15, 3 updates).
   EXPECT_GT(qn.outcome.restoration_steps, 0);
-  EXPECT_EQ(qn.outcome.quasi_newton_updates, 0);
-  EXPECT_EQ(qn.outcome.iterations, gn.outcome.iterations);
+  EXPECT_LE(qn.outcome.restoration_steps, 2);
+  EXPECT_GT(qn.outcome.quasi_newton_updates, 0);  // resumed
+  EXPECT_LE(qn.outcome.iterations, gn.outcome.iterations + 5);
 }
 
 TEST(SqpConvergence, QuasiNewtonReachesTheGaussNewtonOptimumUnderAPush) {
