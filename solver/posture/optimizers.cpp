@@ -197,11 +197,12 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
   // fail the line search (from neutral, two hand targets: 87 iterations with it, 15 without,
   // 17 deferred; that start also takes an elastic step first, which now ends the correction: 15).
   if (quasi_newton && violation() > 1.0) qn_deferred = true;
-  // A warm correction: the previous frame's S (a similar problem a small step away), so that the
-  // first steps already have the curvature Gauss–Newton leaves out (the hand loads' large torque
-  // residuals, the balance rows' multipliers). Not at a cold start, where it was learnt elsewhere.
-  // The previous solve's model B is carried, not its S: B was positive definite there, while
-  // H_GN(z0) + S of another problem often is not (the hose at 10 MPa: 50 of 59 warm starts).
+  // A warm model: the previous frame's B (a similar problem a small step away; S = B − H_GN(z0)
+  // at the first iteration), so that the first steps already have the curvature Gauss–Newton
+  // leaves out (the hand loads' large torque residuals, the balance rows' multipliers). Not from
+  // a start far from feasible, where it was learnt for another posture. B is carried, not S: B was
+  // positive definite where it was used, while H_GN(z0) + S of the next problem often is not (the
+  // hose at 10 MPa: 50 of 59 warm starts).
   bool warm_model = quasi_newton && violation() <= kWarmModelViolation && options.initial_model != nullptr && options.initial_model->rows() == n &&
                     options.initial_model->cols() == n && options.initial_model->allFinite();
   Eigen::MatrixXd B_used;  // the last corrected model (without the Levenberg damping)
@@ -496,12 +497,6 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
     ++out.evaluations;
     remember_if_feasible();
     if (qn_deferred && hard_feasible()) qn_deferred = false;
-    if (resume_after_restoration && !restoration && violation() <= 0.01 && out.restoration_steps <= 2) {
-      resume_after_restoration = false;
-      quasi_newton = true;
-      S.setZero();
-      qn_pending = false;
-    }
     if (quasi_newton && !restoration && !qn_deferred) {
       // y = ∇L(z + s) − ∇L(z) at the step's multipliers, ∇L = ∇f − A_eqᵀ λ_eq − A_inᵀ λ_in
       // (the bounds are linear: no curvature).
@@ -510,6 +505,14 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
       if (lambda_eq_step.size() == ev.equalities()) qn_y.noalias() -= (ev.equality_jacobian - A_eq_prev).transpose() * lambda_eq_step;
       if (lambda_in_step.size() == ev.inequalities()) qn_y.noalias() -= (ev.inequality_jacobian - A_in_prev).transpose() * lambda_in_step;
       qn_pending = true;
+    }
+    // Resumed after this step's pair would have been formed: the first pair is the next step's,
+    // whose z_old, g_prev and Jacobians the next iteration records (this one did not).
+    if (resume_after_restoration && !restoration && violation() <= 0.01 && out.restoration_steps <= 2) {
+      resume_after_restoration = false;
+      quasi_newton = true;
+      S.setZero();
+      qn_pending = false;
     }
     // Levenberg–Marquardt-like: a step the line search had to cut means the Gauss–Newton model
     // was trusted too far (large residuals, curvature of the constraints).
