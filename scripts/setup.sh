@@ -6,6 +6,7 @@ packages=(
   libeigen3-dev libnlopt-cxx-dev libfcl-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev libedit-dev
   clang-14 libclang-rt-14-dev
+  valgrind  # scripts/test.sh: memcheck of two examples (reads of uninitialised memory)
 )
 missing=()
 for p in "${packages[@]}"; do

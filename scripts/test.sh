@@ -3,7 +3,9 @@
 #   1. the Release build (warnings as errors) and all of its tests (unit, golden diagnostics), then the
 #      script regression suite (`marionette test tests/scripts examples`, docs/testing.md);
 #   2. the unit tests again under AddressSanitizer + UndefinedBehaviorSanitizer;
-#   3. the libFuzzer target over lex + parse + check for a bounded time (FUZZ_SECONDS, default 60).
+#   3. the libFuzzer target over lex + parse + check for a bounded time (FUZZ_SECONDS, default 60);
+#   4. two examples under valgrind memcheck (the Release build): a read of uninitialised memory makes
+#      the numbers depend on the heap, which neither the tests nor ASan see (docs/testing.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jobs=$(nproc 2>/dev/null || echo 2)
@@ -59,14 +61,27 @@ if [ -n "$(ls fuzz/*.cpp 2>/dev/null)" ]; then
     || { summary+=("fuzz: FAILED"); status=1; }
 fi
 
+echo "== valgrind memcheck: hose_sweep and wiring_harness (uninitialised reads, invalid accesses)  [$(elapsed)]"
+mem_passed=0; mem_failed=0
+for example in hose_sweep wiring_harness; do
+  set +e
+  valgrind --tool=memcheck --error-exitcode=99 --quiet build/runtime/marionette run "examples/$example.task" --quiet \
+    2>&1 | tee "build/memcheck-$example.log" | tail -n 20
+  rc=${PIPESTATUS[0]}
+  set -e
+  if [ "$rc" -eq 0 ]; then mem_passed=$((mem_passed + 1)); else mem_failed=$((mem_failed + 1)); echo "memcheck: $example exit $rc"; fi
+done
+summary+=("memcheck: $mem_passed passed, $mem_failed failed")
+[ "$mem_failed" -eq 0 ] || status=1
+
 echo "== Summary  [$(elapsed)]"
 printf '  %s\n' "${summary[@]}"
 passed=0; failed=0
 for s in "${summary[@]}"; do
   if [[ $s =~ ([0-9]+)%\ tests\ passed,\ ([0-9]+)\ tests?\ failed\ out\ of\ ([0-9]+) ]]; then
     failed=$((failed + BASH_REMATCH[2])); passed=$((passed + BASH_REMATCH[3] - BASH_REMATCH[2]))
-  elif [[ $s =~ ^scripts:\ ([0-9]+)\ passed,\ ([0-9]+)\ failed ]]; then
-    passed=$((passed + BASH_REMATCH[1])); failed=$((failed + BASH_REMATCH[2]))
+  elif [[ $s =~ ^(scripts|memcheck):\ ([0-9]+)\ passed,\ ([0-9]+)\ failed ]]; then
+    passed=$((passed + BASH_REMATCH[2])); failed=$((failed + BASH_REMATCH[3]))
   fi
 done
 [ "$status" -eq 0 ] || [ "$failed" -gt 0 ] || failed=1
