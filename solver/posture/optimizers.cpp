@@ -211,6 +211,7 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
   // over curved rows, then a restoration phase stuck at a minimum of the violation: family_loads
   // without feedback, female95's grasp lock) returns it instead of failing.
   std::vector<double> lv_objective;  // least-violation mode: the objective after each accepted step
+  if (lv) lv_objective.reserve(static_cast<std::size_t>(settings.max_iterations));
   Eigen::VectorXd best_z;
   double best_cost = std::numeric_limits<double>::infinity();
   const auto remember_if_feasible = [&]() {

@@ -474,17 +474,7 @@ PostureResult PostureSolver::solve(const PostureProblem& problem, const PostureS
       std::ostringstream os;
       os.precision(3);
       os << "no posture meets every constraint";
-      if (worst != nullptr) {
-        os << " (closest: " << worst->name << " off by ";
-        switch (worst->kind) {
-          case RowKind::position:
-          case RowKind::length: os << format_metres(worst_value * ev.length_scale()); break;
-          case RowKind::angle: os << worst_value << " rad"; break;
-          case RowKind::force: os << worst_value * ev.force_scale() << " N"; break;
-          case RowKind::moment: os << worst_value * ev.force_scale() * ev.length_scale() << " N m"; break;
-        }
-        os << ")";
-      }
+      if (worst != nullptr) os << " (closest: " << worst->name << " off by " << worst_value * worst->si_scale << " " << unit_of(worst->kind) << ")";
       os << "; not explained further";
       result.status = PostureStatus::infeasible;
       result.message = os.str();
