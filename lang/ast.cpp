@@ -58,6 +58,7 @@ const char* stmt_kind_name(StmtKind kind) {
     case StmtKind::wait: return "wait";
     case StmtKind::feedback: return "feedback";
     case StmtKind::feet: return "feet";
+    case StmtKind::reset: return "reset";
   }
   return "statement";
 }

@@ -238,6 +238,7 @@ enum class StmtKind {
   wait,         // Wait
   feedback,     // Feedback
   feet,         // Feet
+  reset,        // Reset
 };
 
 struct Stmt {
@@ -474,6 +475,12 @@ struct Feet final : Stmt {
   explicit Feet(SourceRange r) : Stmt(static_kind, r) {}
 };
 
+// `reset`: the scene returns to its state before the run's first instruction (docs/language.md)
+struct Reset final : Stmt {
+  static constexpr StmtKind static_kind = StmtKind::reset;
+  explicit Reset(SourceRange r) : Stmt(static_kind, r) {}
+};
+
 // One parsed file.
 struct Script {
   std::uint32_t file = 0;
@@ -544,9 +551,10 @@ decltype(auto) visit(const Stmt& s, F&& f) {
     case StmtKind::look: return f(static_cast<const Look&>(s));
     case StmtKind::wait: return f(static_cast<const Wait&>(s));
     case StmtKind::feedback: return f(static_cast<const Feedback&>(s));
-    case StmtKind::feet: break;
+    case StmtKind::feet: return f(static_cast<const Feet&>(s));
+    case StmtKind::reset: break;
   }
-  return f(static_cast<const Feet&>(s));
+  return f(static_cast<const Reset&>(s));
 }
 
 // Helper for visit with several lambdas: ast::visit(e, ast::overloaded{[](const Name&) {...}, ...}).

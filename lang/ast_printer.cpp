@@ -320,6 +320,7 @@ public:
                  },
                  [&](const Feedback& f) { out += f.on ? "(feedback on)" : "(feedback off)"; },
                  [&](const Feet& f) { out += f.mode == FeetMode::fixed ? "(feet fixed)" : "(feet sliding)"; },
+                 [&](const Reset&) { out += "(reset)"; },
              });
   }
 };

@@ -735,6 +735,7 @@ private:
                        },
                        [&](const ast::Feedback&) {},
                        [&](const ast::Feet&) {},
+                       [&](const ast::Reset&) {},
                    });
   }
 

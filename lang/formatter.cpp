@@ -770,6 +770,7 @@ private:
                    space();
                    put(f.mode == FeetMode::fixed ? "fixed" : "sliding", f.word_range.begin);
                  },
+                 [&](const Reset&) { put("reset", b); },
              });
     finishing_ = s.as<Declaration>();
     finish_item(s.range.end);

@@ -10,7 +10,7 @@ namespace marionette::lang {
 
 namespace {
 
-constexpr std::array<std::pair<std::string_view, TokenKind>, 49> kKeywords{{
+constexpr std::array<std::pair<std::string_view, TokenKind>, 50> kKeywords{{
     {"import", TokenKind::kw_import},
     {"manikin", TokenKind::kw_manikin},
     {"floor", TokenKind::kw_floor},
@@ -55,6 +55,7 @@ constexpr std::array<std::pair<std::string_view, TokenKind>, 49> kKeywords{{
     {"wait", TokenKind::kw_wait},
     {"feedback", TokenKind::kw_feedback},
     {"feet", TokenKind::kw_feet},
+    {"reset", TokenKind::kw_reset},
     {"true", TokenKind::kw_true},
     {"false", TokenKind::kw_false},
     {"and", TokenKind::kw_and},

@@ -52,6 +52,7 @@ bool is_instruction_keyword(TK k) {
   switch (k) {
     case TK::kw_grasp: case TK::kw_release: case TK::kw_move: case TK::kw_support: case TK::kw_snap:
     case TK::kw_look: case TK::kw_wait: case TK::kw_feedback: case TK::kw_feet:
+    case TK::kw_reset:
       return true;
     default:
       return false;
@@ -77,7 +78,7 @@ const std::vector<std::string>& statement_words() {
       "import", "manikin", "manikin_model", "floor", "box", "sphere", "cylinder", "capsule", "plane",
       "mesh", "surface", "fixture", "material", "cable", "clip_group", "path", "frame", "task", "proc",
       "let", "if", "for", "print", "expect", "grasp", "release", "move", "support", "snap", "look",
-      "wait", "feedback", "feet"};
+      "wait", "feedback", "feet", "reset"};
   return words;
 }
 
@@ -636,6 +637,7 @@ private:
       case TK::kw_wait: return wait();
       case TK::kw_feedback: return feedback();
       case TK::kw_feet: return feet();
+      case TK::kw_reset: return reset();
       case TK::kw_else:
         fail("syntax", range_of(t), "'else' without 'if' (an 'else' goes on the line of the '}' that closes the if block)");
       case TK::identifier: return identifier_statement();
@@ -1001,6 +1003,11 @@ private:
     }
     s->range = span(kw.begin);
     return s;
+  }
+
+  ast::StmtPtr reset() {
+    const Token& kw = advance();
+    return std::make_unique<ast::Reset>(range_of(kw));
   }
 
   // ------------------------------------------------------------------------------------------

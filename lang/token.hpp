@@ -23,7 +23,7 @@ enum class TokenKind : std::uint8_t {
   kw_surface, kw_fixture, kw_cable, kw_segment, kw_clip, kw_clip_group, kw_material,
   kw_manikin_model, kw_path, kw_frame, kw_task, kw_proc, kw_let, kw_if, kw_else, kw_for, kw_in,
   kw_expect, kw_within, kw_print, kw_grasp, kw_release, kw_move, kw_along, kw_to, kw_tolerance,
-  kw_support, kw_snap, kw_into, kw_force, kw_look, kw_at, kw_wait, kw_feedback, kw_feet, kw_true,
+  kw_support, kw_snap, kw_into, kw_force, kw_look, kw_at, kw_wait, kw_feedback, kw_feet, kw_reset, kw_true,
   kw_false, kw_and, kw_or, kw_not,
 
   // Punctuation and operators.

@@ -250,6 +250,7 @@ struct AssemblyExecutor::Impl {
   std::vector<char> group_free;              // network group: solved for (not movable by a hand)
   std::vector<Isometry3d> clip_in_group;     // network clip: pose in its group frame (cable convention)
   State st;
+  State initial;  // st after prepare(): what `reset` returns to (never changes afterwards)
   // Within one solve(): per manikin, the posture whose hand rolls the `free about` grip targets
   // start from (empty: the manikin's current posture), and the clip points those targets put the
   // clips at (network clip, world point) — solve() re-solves a frame whose hand rolled away.
@@ -355,6 +356,16 @@ struct AssemblyExecutor::Impl {
 
   std::string prepare(const Scene& s, ModelLayout& layout);
   std::string prepare_cables(const Scene& s, ModelLayout& layout);
+  // The cable solver cannot be copied: a fresh one from the same model, solved as in prepare(),
+  // replays st.cable_log, which rebuilds its state bit for bit (docs/coupling.md §5).
+  void rebuild_cable() {
+    if (!cable || !cable_model) return;
+    auto solver = cable::CableSolver::create(*cable_model);
+    if (!solver) return;  // cannot happen: the same model was accepted by prepare()
+    cable = std::make_unique<cable::CableSolver>(std::move(solver.value()));
+    cable->solve();
+    coupling::replay(*cable, st.cable_log);
+  }
   NextResult solve(const Step& step, Frame& frame);
   NextResult solve_two_hands(const Step& step, Frame& frame);
   NextResult solve_rolling(const Step& step, Frame& frame);
@@ -586,6 +597,7 @@ PrepareResult AssemblyExecutor::prepare(const Scene& scene) {
   PrepareResult r;
   r.message = impl_->prepare(scene, r.layout);
   r.ok = r.message.empty();
+  if (r.ok) impl_->initial = impl_->st;
   return r;
 }
 
@@ -788,8 +800,20 @@ BeginResult AssemblyExecutor::begin(const Operation& operation, const ExecutionC
           st.feedback = k.on;
           st.kind = OpKind::instant;
           return {};
-        } else {
+        } else if constexpr (std::is_same_v<T, FeetOp>) {
           for (Body& b : st.bodies) b.feet_sliding = k.sliding;
+          st.kind = OpKind::instant;
+          return {};
+        } else {
+          // Everything as after prepare() — postures (cold: the next solve starts without a warm
+          // start, as the first one did), feet, grasps, supports, snaps, gaze, the cable shapes —
+          // except the clock. The next operation's first frame shows the reset scene.
+          const double time = st.time;
+          st = I.initial;
+          I.rebuild_cable();
+          st.time = time;
+          st.op = operation;
+          st.involved.assign(st.bodies.size(), 0);
           st.kind = OpKind::instant;
           return {};
         }
@@ -1450,15 +1474,7 @@ void AssemblyExecutor::restore(const ExecutorSnapshot& snapshot) {
   if (s == nullptr) return;
   Impl& I = *impl_;
   I.st = s->state;
-  // The cable solver cannot be copied: a fresh one from the same model, solved as in prepare(),
-  // replays every call since then, which rebuilds its state bit for bit (docs/coupling.md §5).
-  if (I.cable && I.cable_model) {
-    auto solver = cable::CableSolver::create(*I.cable_model);
-    if (!solver) return;  // cannot happen: the same model was accepted by prepare()
-    I.cable = std::make_unique<cable::CableSolver>(std::move(solver.value()));
-    I.cable->solve();
-    coupling::replay(*I.cable, I.st.cable_log);
-  }
+  I.rebuild_cable();
 }
 
 }  // namespace marionette::runtime

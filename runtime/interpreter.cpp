@@ -1588,6 +1588,7 @@ Operation Interpreter::Eval::operation(const ast::Stmt& st) {
     }
     case ast::StmtKind::feedback: op.kind = FeedbackOp{static_cast<const ast::Feedback&>(st).on}; break;
     case ast::StmtKind::feet: op.kind = FeetOp{static_cast<const ast::Feet&>(st).mode == ast::FeetMode::sliding}; break;
+    case ast::StmtKind::reset: op.kind = ResetOp{}; break;
     default: fail(st.range, "internal error: not an instruction");
   }
   return op;
@@ -1820,7 +1821,7 @@ Operation Interpreter::make_operation(const ast::Stmt& instruction, RunState& st
   return Eval(*this, state).operation(instruction);
 }
 
-void Interpreter::apply_operation(const Operation& operation, SceneState& state) {
+void Interpreter::apply_operation(const Operation& operation, const Scene& scene, SceneState& state) {
   auto hands = [](const HandRef& h) {
     return h.hand == Hand::both ? std::vector<HandRef>{{h.manikin, Hand::right}, {h.manikin, Hand::left}} : std::vector<HandRef>{h};
   };
@@ -1862,6 +1863,8 @@ void Interpreter::apply_operation(const Operation& operation, SceneState& state)
           state.feedback = k.on;
         } else if constexpr (std::is_same_v<T, FeetOp>) {
           for (auto& m : state.manikins) m.feet_sliding = k.sliding;
+        } else if constexpr (std::is_same_v<T, ResetOp>) {
+          state = initial_scene_state(scene);
         }
       },
       operation.kind);

@@ -46,7 +46,7 @@ public:
   // Instructions.
   Operation make_operation(const lang::ast::Stmt& instruction, RunState& state) const;
   // The state change of a completed operation (grasp -> the hand holds the clip, ...).
-  static void apply_operation(const Operation& operation, SceneState& state);
+  static void apply_operation(const Operation& operation, const Scene& scene, SceneState& state);
 
   // Values for a `for` loop source: a List or a Range (with its element count).
   Value evaluate_loop_source(const lang::ast::For& loop, RunState& state, std::size_t& count) const;

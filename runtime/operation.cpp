@@ -17,7 +17,8 @@ const char* operation_name(const OperationKind& kind) {
         else if constexpr (std::is_same_v<T, LookAtOp>) return "look_at";
         else if constexpr (std::is_same_v<T, WaitOp>) return "wait";
         else if constexpr (std::is_same_v<T, FeedbackOp>) return "feedback";
-        else return "feet";
+        else if constexpr (std::is_same_v<T, FeetOp>) return "feet";
+        else return "reset";
       },
       kind);
 }

@@ -77,7 +77,13 @@ struct FeetOp {
   bool sliding = false;  // applies to every manikin
 };
 
-using OperationKind = std::variant<GraspOp, ReleaseOp, MoveAlongOp, MoveToOp, SupportOp, SnapOp, LookAtOp, WaitOp, FeedbackOp, FeetOp>;
+// `reset`: every effect of the instructions so far is undone — postures, feet, cable shapes, grasps,
+// supports, snapped clips, gaze, feedback and feet modes return to their state before the run's
+// first instruction. The clock, the frames, the script's variables and its output carry on.
+struct ResetOp {};
+
+using OperationKind =
+    std::variant<GraspOp, ReleaseOp, MoveAlongOp, MoveToOp, SupportOp, SnapOp, LookAtOp, WaitOp, FeedbackOp, FeetOp, ResetOp>;
 
 struct Operation {
   std::size_t index = 0;     // 0, 1, 2, ... in the order the run performs them
@@ -87,7 +93,8 @@ struct Operation {
   std::string task;          // the task it belongs to
 };
 
-// "grasp", "release", "move_along", "move_to", "support", "snap", "look_at", "wait", "feedback", "feet".
+// "grasp", "release", "move_along", "move_to", "support", "snap", "look_at", "wait", "feedback", "feet",
+// "reset".
 const char* operation_name(const OperationKind& kind);
 
 }  // namespace marionette::runtime

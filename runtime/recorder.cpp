@@ -276,7 +276,7 @@ json scene_json(const RunState& st) {
 }
 
 json operation_arguments(const Scene& scene, const Operation& op) {
-  json j;
+  json j = json::object();  // {} for an operation without arguments (reset)
   std::visit(
       [&](const auto& k) {
         using T = std::decay_t<decltype(k)>;
@@ -321,7 +321,7 @@ json operation_arguments(const Scene& scene, const Operation& op) {
           j["duration"] = k.duration;
         } else if constexpr (std::is_same_v<T, FeedbackOp>) {
           j["on"] = k.on;
-        } else {
+        } else if constexpr (std::is_same_v<T, FeetOp>) {
           j["sliding"] = k.sliding;
         }
       },

@@ -16,7 +16,8 @@ bool is_instruction(const ast::Stmt& s) {
     case ast::StmtKind::look:
     case ast::StmtKind::wait:
     case ast::StmtKind::feedback:
-    case ast::StmtKind::feet: return true;
+    case ast::StmtKind::feet:
+    case ast::StmtKind::reset: return true;
     default: return false;
   }
 }
@@ -374,7 +375,7 @@ StepEvent Sequencer::continue_operation() {
 void Sequencer::complete_operation() {
   OperationRecord& rec = state_.operations[*state_.current_operation];
   rec.status = OperationStatus::done;
-  Interpreter::apply_operation(rec.operation, state_.scene_state);
+  Interpreter::apply_operation(rec.operation, state_.scene, state_.scene_state);
   state_.current_operation.reset();
   if (options_.on_operation_done) options_.on_operation_done(rec);
 }

@@ -531,6 +531,45 @@ task t {
   }
 }
 
+// `reset` puts the scene back as declared: the same instructions after it give the same frames,
+// bit for bit (the posture solves start cold again, the cable from its initial shape), later on
+// the clock; a mode set before it (feedback off) is undone too.
+TEST(Executor, ResetRepeatsTheRunFromTheDeclaredScene) {
+  auto r = run(std::string(kHeader) + R"(
+task t {
+  grasp rod.end with right_hand
+  move rod.end to (0.42, -0.20, 1.06) m tolerance 10 mm -> 2 mm steps 4
+  feedback off
+  reset
+  grasp rod.end with right_hand
+  move rod.end to (0.42, -0.20, 1.06) m tolerance 10 mm -> 2 mm steps 4
+})");
+  ASSERT_EQ(error_of(*r), "");
+  const auto& ops = r->state().operations;
+  ASSERT_EQ(ops.size(), 6u);
+  EXPECT_EQ(ops[3].frame_count, 0u);  // reset: no frame of its own
+  const auto& frames = r->state().frames;
+  const std::size_t half = ops[4].first_frame;
+  ASSERT_EQ(frames.size(), 2 * half);
+  ASSERT_GT(half, 4u);
+  for (std::size_t i = 0; i < half; ++i) {
+    const Frame& a = *frames[i];
+    const Frame& b = *frames[half + i];
+    EXPECT_GT(b.time, frames[half - 1]->time) << "frame " << i;
+    EXPECT_EQ(a.manikins[0].joint_values, b.manikins[0].joint_values) << "frame " << i;
+    ASSERT_EQ(a.clips.size(), b.clips.size());
+    for (std::size_t k = 0; k < a.clips.size(); ++k) {
+      ASSERT_TRUE(a.clips[k].wrench && b.clips[k].wrench);
+      EXPECT_EQ(a.clips[k].wrench->force.x, b.clips[k].wrench->force.x) << "frame " << i;
+      EXPECT_EQ(a.clips[k].wrench->force.z, b.clips[k].wrench->force.z) << "frame " << i;
+    }
+    for (std::size_t n = 0; n < a.cables[0].nodes.size(); ++n) {
+      EXPECT_EQ(a.cables[0].nodes[n].x, b.cables[0].nodes[n].x);
+      EXPECT_EQ(a.cables[0].nodes[n].z, b.cables[0].nodes[n].z);
+    }
+  }
+}
+
 TEST(Executor, TwoManikinsEachSolveTheirOwnPostureOnSharedCables) {
   auto r = run(R"(
 import "manikins"

@@ -316,6 +316,19 @@ TEST(Parser, InstructionsAtTopLevelOnlyInSnippets) {
   EXPECT_EQ(s->statements[1]->kind, ast::StmtKind::wait);
 }
 
+TEST(Parser, ResetIsAnInstructionWithoutOperands) {
+  SourceManager sources;
+  const auto id = sources.add("repl", "reset\nreset scene");
+  DiagnosticEngine diagnostics(sources);
+  auto s = parse_snippet(sources.file(id), diagnostics);
+  // `reset` alone is the instruction; a word after it is not part of it.
+  ASSERT_TRUE(diagnostics.has_errors());
+  ASSERT_GE(s->statements.size(), 1u);
+  EXPECT_EQ(s->statements[0]->kind, ast::StmtKind::reset);
+  EXPECT_EQ(to_sexpr(*s->statements[0]), "(reset)");
+  EXPECT_NE(diagnostics.render_all_text().find("2:7"), std::string::npos) << diagnostics.render_all_text();
+}
+
 // ---------------------------------------------------------------------------------------------
 // Expressions
 

@@ -21,7 +21,7 @@ int default_frames(const Operation& op) {
         using T = std::decay_t<decltype(k)>;
         if constexpr (std::is_same_v<T, MoveAlongOp> || std::is_same_v<T, MoveToOp>) return k.steps ? *k.steps : 4;
         else if constexpr (std::is_same_v<T, SnapOp>) return 2;
-        else if constexpr (std::is_same_v<T, FeedbackOp> || std::is_same_v<T, FeetOp>) return 0;
+        else if constexpr (std::is_same_v<T, FeedbackOp> || std::is_same_v<T, FeetOp> || std::is_same_v<T, ResetOp>) return 0;
         else return 1;
       },
       op.kind);

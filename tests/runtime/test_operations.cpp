@@ -178,6 +178,37 @@ TEST(Operations, InstructionsAreEvaluatedIntoOperations) {
   ASSERT_EQ(ss.snapped.size(), 1u);
 }
 
+TEST(Operations, ResetReturnsTheSceneStateToItsStart) {
+  auto r = run(with_scene(R"(task t {
+  feedback off
+  feet sliding
+  grasp hose.handle with right_hand
+  support left_hand on bench
+  snap hose.handle into socket force 50 N
+  look at hose.base
+  reset
+  wait 1 s
+})"));
+  ASSERT_FALSE(r->state().error) << r->error_text();
+  ASSERT_EQ(r->state().operations.size(), 8u);
+  EXPECT_TRUE(std::holds_alternative<ResetOp>(op_at(*r, 6).kind));
+  EXPECT_STREQ(operation_name(op_at(*r, 6).kind), "reset");
+  // Before the reset: everything the instructions set; after it: the state as declared.
+  const SceneState& before = r->executor->states[6];
+  EXPECT_FALSE(before.feedback);
+  EXPECT_TRUE(before.manikins[0].right.holding);
+  EXPECT_TRUE(before.manikins[0].left.support);
+  EXPECT_EQ(before.snapped.size(), 1u);
+  EXPECT_TRUE(before.manikins[0].feet_sliding);
+  const SceneState& after = r->executor->states[7];
+  EXPECT_EQ(after, Interpreter::initial_scene_state(r->state().scene));
+  EXPECT_TRUE(after.feedback);
+  EXPECT_FALSE(after.manikins[0].right.holding);
+  EXPECT_FALSE(after.manikins[0].feet_sliding);  // as declared (kScene: fixed)
+  EXPECT_TRUE(after.snapped.empty());
+  EXPECT_FALSE(after.manikins[0].look_at);
+}
+
 TEST(Operations, StateRulesAreRuntimeErrors) {
   struct Case {
     const char* task;
