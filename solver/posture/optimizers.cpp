@@ -111,6 +111,9 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
   const int n_hard = static_cast<int>(hard.size());
 
   DenseQpSolver qp;
+  qp.guess_active_set = options.guess_active_set;
+  if (options.initial_active_rows != nullptr) qp.guess_active_rows(*options.initial_active_rows, n, ev.inequalities());
+  std::vector<int> last_active_rows;  // of the last QP step that was not a restoration step
   Eigen::MatrixXd H(n, n), A_hard(n_hard, n);
   Eigen::VectorXd g(n), d(n), lo(n), hi(n), z_trial(n), b_eq(n_hard), c_hard(n_hard), b_in;
   Eigen::MatrixXd Hr(n, n);
@@ -356,7 +359,10 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
       out.qp_infeasible = true;
       break;
     }
-    if (!restoration) lambda_in = qp.inequality_multipliers();
+    if (!restoration) {
+      lambda_in = qp.inequality_multipliers();
+      last_active_rows = qp.active_rows();
+    }
     if (quasi_newton && !restoration) {
       lambda_eq_step = qp.equality_multipliers();
       lambda_in_step = qp.inequality_multipliers();
@@ -588,6 +594,7 @@ OptimizerOutcome sqp(PostureEvaluator& ev, Eigen::VectorXd& z, const Eigen::Vect
   }
   if (out.iterations >= max_iterations && !out.converged && out.note.empty()) out.note = "iteration limit";
   if (quasi_newton && out.converged && out.feasible && B_used.rows() == n) out.quasi_newton_model = std::move(B_used);
+  if (out.converged && out.feasible) out.active_rows = std::move(last_active_rows);
   return out;
 }
 
@@ -663,7 +670,8 @@ bool feasible(const PostureEvaluator& ev, const Eigen::VectorXd& eq_tol, const E
 
 OptimizerOutcome run_sqp(PostureEvaluator& evaluator, Eigen::VectorXd& z) { return run_sqp(evaluator, z, nullptr); }
 
-OptimizerOutcome run_sqp(PostureEvaluator& evaluator, Eigen::VectorXd& z, const Eigen::MatrixXd* initial_model) {
+OptimizerOutcome run_sqp(PostureEvaluator& evaluator, Eigen::VectorXd& z, const Eigen::MatrixXd* initial_model,
+                         const std::vector<int>* initial_active_rows) {
   // MARIONETTE_POSTURE_QUASI_NEWTON=0: pure Gauss–Newton (A/B measurements);
   // MARIONETTE_POSTURE_WARM_CORRECTION=0: every solve starts its correction from zero.
   static const bool gauss_newton_only = [] {
@@ -674,9 +682,15 @@ OptimizerOutcome run_sqp(PostureEvaluator& evaluator, Eigen::VectorXd& z, const 
     const char* v = std::getenv("MARIONETTE_POSTURE_WARM_CORRECTION");
     return v != nullptr && std::string(v) == "0";
   }();
+  static const bool no_qp_guess = [] {
+    const char* v = std::getenv("MARIONETTE_POSTURE_QP_GUESS");
+    return v != nullptr && std::string(v) == "0";
+  }();
   SqpOptions options;
   options.quasi_newton = !gauss_newton_only;
   if (!cold_correction) options.initial_model = initial_model;
+  options.guess_active_set = !no_qp_guess;
+  if (!no_qp_guess) options.initial_active_rows = initial_active_rows;
   return sqp(evaluator, z, nullptr, 1.0, options);
 }
 

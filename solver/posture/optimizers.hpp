@@ -4,6 +4,7 @@
 
 #include <limits>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -33,6 +34,9 @@ struct OptimizerOutcome {
   // The damped-BFGS correction S at the end of a converged solve (scaled variables, n × n), for
   // SqpOptions::initial_model of the next, similar solve; empty when there is none.
   Eigen::MatrixXd quasi_newton_model;
+  // The inequalities and bounds active at the last QP step of a converged solve
+  // (DenseQpSolver::active_rows), for SqpOptions::initial_active_rows of the next, similar solve.
+  std::vector<int> active_rows;
 };
 
 // Per-row tolerances in scaled units, from the solver settings.
@@ -53,13 +57,19 @@ struct SqpOptions {
   // A correction S to start from (OptimizerOutcome::quasi_newton_model of the previous frame's
   // solve) instead of zero; ignored unless n × n and finite, and dropped at a cold start.
   const Eigen::MatrixXd* initial_model = nullptr;
+  // The first QP's guess of its active set (OptimizerOutcome::active_rows of the previous frame's
+  // solve); the QP accepts a guess only as its KKT conditions allow (solver/posture/qp_solver.hpp).
+  const std::vector<int>* initial_active_rows = nullptr;
+  bool guess_active_set = true;  // false: every QP from its equality phase (A/B measurements)
 };
 
 // Eigen SQP, Gauss–Newton Hessian (optionally with a damped-BFGS correction). z is the start
 // (clamped into the bounds) and the result.
 OptimizerOutcome run_sqp(PostureEvaluator& evaluator, Eigen::VectorXd& z);
 // The same, starting the correction from initial_model (may be null or empty).
-OptimizerOutcome run_sqp(PostureEvaluator& evaluator, Eigen::VectorXd& z, const Eigen::MatrixXd* initial_model);
+// MARIONETTE_POSTURE_QP_GUESS=0 turns the QP's active-set guess off (A/B measurements).
+OptimizerOutcome run_sqp(PostureEvaluator& evaluator, Eigen::VectorXd& z, const Eigen::MatrixXd* initial_model,
+                         const std::vector<int>* initial_active_rows = nullptr);
 OptimizerOutcome run_sqp(PostureEvaluator& evaluator, Eigen::VectorXd& z, const SqpOptions& options);
 // NLopt SLSQP through the C API; the result is re-checked for feasibility (nlopt#552).
 OptimizerOutcome run_slsqp(PostureEvaluator& evaluator, Eigen::VectorXd& z);

@@ -183,6 +183,9 @@ struct PostureStart {
   // PostureResult::quasi_newton_model of the previous, similar solve (the SQP starts its
   // quasi-Newton correction from it), or empty. Used only when its size fits the problem.
   Eigen::MatrixXd quasi_newton_model;
+  // PostureResult::qp_active_rows of the previous, similar solve: the first QP's guess of its
+  // active set, or empty.
+  std::vector<int> qp_active_rows;
 };
 
 }  // namespace marionette::posture

@@ -75,6 +75,8 @@ struct PostureResult {
   // The SQP's quasi-Newton correction of its Gauss–Newton model at the converged result (scaled
   // variables; for a warm start of the next frame's solve), or empty.
   Eigen::MatrixXd quasi_newton_model;
+  // The inequality rows and bounds active at the SQP's last QP step (for a warm start), or empty.
+  std::vector<int> qp_active_rows;
   std::vector<ContactWrenchResult> contacts;
   Eigen::VectorXd joint_torques;  // manikin backward pass at the result, size dof()
   Eigen::VectorXd joint_loads;    // torque / strength (0 for the exterior root)

@@ -35,6 +35,7 @@ PostureStart warm_start(const PostureResult& previous) {
   s.contact_variables = previous.contact_variables;
   s.previous_configuration = previous.configuration;
   s.quasi_newton_model = previous.quasi_newton_model;
+  s.qp_active_rows = previous.qp_active_rows;
   return s;
 }
 
@@ -420,7 +421,7 @@ PostureResult PostureSolver::solve(const PostureProblem& problem, const PostureS
   const Eigen::MatrixXd* initial_model = start.quasi_newton_model.size() > 0 ? &start.quasi_newton_model : nullptr;
   const auto optimise = [&](Eigen::VectorXd& zz) {
     return problem.settings.optimizer == OptimizerKind::nlopt_slsqp ? detail::run_slsqp(ev, zz)
-                                                                     : detail::run_sqp(ev, zz, initial_model);
+                                                                     : detail::run_sqp(ev, zz, initial_model, &start.qp_active_rows);
   };
   static const bool trace = std::getenv("MARIONETTE_POSTURE_TRACE") != nullptr;
   if (trace) {
@@ -500,6 +501,7 @@ PostureResult PostureSolver::solve(const PostureProblem& problem, const PostureS
     result.status = PostureStatus::converged;
     result.message = "converged";
     result.quasi_newton_model = std::move(outcome.quasi_newton_model);
+    result.qp_active_rows = std::move(outcome.active_rows);
     fill_result(ev, z, result);
     return result;
   }

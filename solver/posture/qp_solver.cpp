@@ -9,6 +9,9 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kEps = 1e-14;
 constexpr double kViolation = 1e-11;  // a constraint is violated below this slack
+// Working sets tried from a guessed active set before the full method: the guess, then up to two
+// corrections (rows with a negative multiplier dropped, violated rows taken in).
+constexpr int kGuessAttempts = 3;
 }  // namespace
 
 void DenseQpSolver::normal(int k, Eigen::VectorXd& out) const {
@@ -199,23 +202,143 @@ bool DenseQpSolver::solve_on_last_active_set(const Eigen::VectorXd& g, Eigen::Ve
   Eigen::VectorXd& candidate = active_x_;  // workspace: no allocation once sized
   candidate.noalias() = J_ * active_y_;
   if (!candidate.allFinite()) return false;
-  slack_in_.noalias() = *A_in_ * candidate;
-  slack_in_ -= *b_in_;
+  if (violated_rows(candidate, is_active_, nullptr) > 0) return false;
+  x = candidate;
+  u_.head(q) = active_u_;
+  return true;
+}
+
+bool DenseQpSolver::solve_on_guessed_active_set(Eigen::VectorXd& x) {
+  // After solve_equalities: L⁻¹ A_eqᵀ = Q [R₁₁; 0] (qr_) and w = Qᵀ L⁻¹ g (w_). The working set's
+  // normals N extend it by a block update: Qᵀ L⁻¹ N = [R₁₂; B] and B = Q₂ [R₂₂; 0], so that
+  // L⁻¹ [A_eqᵀ N] = Q diag(I, Q₂) [R₁₁ R₁₂; 0 R₂₂] — only the new columns are factored.
+  const int n = n_, m = n_eq_;
   const int total = n_eq_ + n_in_ + 2 * n;
+  const Eigen::MatrixXd& qr = qr_.matrixQR();
+  std::vector<int>& work = guess_work_;
+  work.clear();
+  for (int offset : guess_) work.push_back(n_eq_ + offset);
+  for (int attempt = 0; attempt < kGuessAttempts; ++attempt) {
+    const int a = static_cast<int>(work.size()), q = m + a;
+    if (q > n) return false;
+    guess_mark_.assign(static_cast<std::size_t>(total), 0);
+    // The working set's normals as columns and their right-hand sides (an upper bound's normal
+    // is -e_i, its right-hand side -hi_i).
+    guess_M_.resize(n, a);
+    guess_rhs_.resize(q);
+    guess_rhs_.head(m) = *b_eq_;
+    for (int j = 0; j < a; ++j) {
+      const int k = work[static_cast<std::size_t>(j)];
+      guess_mark_[static_cast<std::size_t>(k)] = 1;
+      auto column = guess_M_.col(j);
+      if (k < n_eq_ + n_in_) {
+        column = A_in_->row(k - n_eq_).transpose();
+        guess_rhs_[m + j] = (*b_in_)[k - n_eq_];
+      } else {
+        const int b = k - n_eq_ - n_in_;
+        column.setZero();
+        column[b / 2] = (b % 2 == 0) ? 1.0 : -1.0;
+        guess_rhs_[m + j] = (b % 2 == 0) ? (*lo_)[b / 2] : -(*hi_)[b / 2];
+      }
+    }
+    llt_.matrixL().solveInPlace(guess_M_);
+    guess_M_.applyOnTheLeft(qr_.householderQ().adjoint());
+    guess_R_.setZero(q, q);
+    guess_R_.topLeftCorner(m, m) = qr.topLeftCorner(m, m).triangularView<Eigen::Upper>();
+    guess_R_.topRightCorner(m, a) = guess_M_.topRows(m);
+    guess_y_ = w_;  // becomes diag(I, Q₂)ᵀ w
+    if (a > 0) {
+      guess_qr_.compute(guess_M_.bottomRows(n - m));
+      guess_R_.bottomRightCorner(a, a) = guess_qr_.matrixQR().topRows(a).triangularView<Eigen::Upper>();
+      guess_y_.tail(n - m).applyOnTheLeft(guess_qr_.householderQ().adjoint());
+    }
+    // The same dependence test as add_constraint, column by column.
+    double r_norm = 1.0;
+    for (int i = 0; i < q; ++i) {
+      const double rii = std::abs(guess_R_(i, i));
+      if (rii <= kEps * r_norm) return false;
+      r_norm = std::max(r_norm, rii);
+    }
+    // As solve_equalities: y_1 = R⁻ᵀ rhs, y_2 = -w_2, multipliers R u = y_1 + w_1.
+    const Eigen::MatrixXd& R_full = guess_R_;
+    const auto R = R_full.triangularView<Eigen::Upper>();
+    guess_x_.resize(n);
+    guess_x_.head(q) = R.transpose().solve(guess_rhs_);
+    guess_u_ = R.solve(guess_x_.head(q) + guess_y_.head(q));
+    guess_x_.tail(n - q) = -guess_y_.tail(n - q);
+    if (a > 0) guess_x_.tail(n - m).applyOnTheLeft(guess_qr_.householderQ());
+    guess_x_.applyOnTheLeft(qr_.householderQ());
+    llt_.matrixU().solveInPlace(guess_x_);
+    if (!guess_x_.allFinite() || !guess_u_.allFinite()) return false;
+    // The KKT conditions: the working rows' multipliers >= 0, every other row satisfied.
+    bool optimal = true;
+    guess_next_.clear();
+    for (int j = 0; j < a; ++j) {
+      if (guess_u_[m + j] >= 0.0) guess_next_.push_back(work[static_cast<std::size_t>(j)]);
+      else optimal = false;  // the row holds the solution back no more: dropped
+    }
+    // Violated rows are taken into the working set.
+    if (violated_rows(guess_x_, guess_mark_, &guess_next_) > 0) optimal = false;
+    if (!optimal) {
+      std::swap(work, guess_next_);
+      continue;
+    }
+    // The optimum: record the active set as the full method would leave it.
+    x = guess_x_;
+    u_.setZero(n + 1);
+    u_.head(q) = guess_u_;
+    for (int j = 0; j < a; ++j) {
+      const int k = work[static_cast<std::size_t>(j)];
+      active_[static_cast<std::size_t>(m + j)] = k;
+      is_active_[static_cast<std::size_t>(k)] = 1;
+    }
+    iq_ = q;
+    r_norm_ = r_norm;
+    return true;
+  }
+  return false;
+}
+
+int DenseQpSolver::violated_rows(const Eigen::VectorXd& x, const std::vector<char>& skip, std::vector<int>* out) {
+  slack_in_.noalias() = *A_in_ * x;
+  slack_in_ -= *b_in_;
+  const int total = n_eq_ + n_in_ + 2 * n_;
+  int count = 0;
   for (int k = n_eq_; k < total; ++k) {
-    if (is_active_[static_cast<std::size_t>(k)]) continue;
+    if (!skip.empty() && skip[static_cast<std::size_t>(k)]) continue;
     double sl;
     if (k < n_eq_ + n_in_) {
       sl = slack_in_[k - n_eq_];
     } else {
       const int b = k - n_eq_ - n_in_;
-      sl = (b % 2 == 0) ? candidate[b / 2] - (*lo_)[b / 2] : (*hi_)[b / 2] - candidate[b / 2];
+      sl = (b % 2 == 0) ? x[b / 2] - (*lo_)[b / 2] : (*hi_)[b / 2] - x[b / 2];
     }
-    if (sl < -kViolation) return false;
+    if (sl < -kViolation) {
+      ++count;
+      if (out == nullptr) return count;
+      out->push_back(k);
+    }
   }
-  x = candidate;
-  u_.head(q) = active_u_;
-  return true;
+  return count;
+}
+
+void DenseQpSolver::remember_active_set() {
+  guess_.clear();
+  for (int pos = n_eq_; pos < iq_; ++pos) guess_.push_back(active_[static_cast<std::size_t>(pos)] - n_eq_);
+  guess_n_ = n_;
+  guess_n_in_ = n_in_;
+}
+
+std::vector<int> DenseQpSolver::active_rows() const { return guess_n_ == n_ ? guess_ : std::vector<int>{}; }
+
+void DenseQpSolver::guess_active_rows(const std::vector<int>& rows, int n, int n_in) {
+  guess_.clear();
+  guess_n_ = -1;
+  for (int r : rows)
+    if (r < 0 || r >= n_in + 2 * n) return;  // not of this shape: no guess
+  guess_ = rows;
+  guess_n_ = n;
+  guess_n_in_ = n_in;
 }
 
 void DenseQpSolver::collect_multipliers() {
@@ -251,6 +374,10 @@ QpStatus DenseQpSolver::solve(const Eigen::MatrixXd& H, const Eigen::VectorXd& g
   const int n = n_;
   const int total = n_eq_ + n_in_ + 2 * n;
   iterations_ = 0;
+  solved_on_guess_ = false;
+  const bool have_guess =
+      guess_active_set && block_equalities && n_eq_ > 0 && !guess_.empty() && guess_n_ == n_ && guess_n_in_ == n_in_;
+  guess_n_ = -1;  // remembered again by an optimal return below
 
   // The same H and A_eq as the last call (the SQP's second-order correction): same factors.
   const bool reuse = cache_valid_ && block_equalities && n_eq_ > 0 && cached_H_.rows() == H.rows() &&
@@ -265,6 +392,7 @@ QpStatus DenseQpSolver::solve(const Eigen::MatrixXd& H, const Eigen::VectorXd& g
     cache_valid_ = true;  // H and A_eq unchanged; J, R and the active set stay those of this solution
     last_active_set_valid_ = true;
     collect_multipliers();
+    remember_active_set();
     return QpStatus::optimal;
   }
   if (!reuse) {
@@ -301,6 +429,13 @@ QpStatus DenseQpSolver::solve(const Eigen::MatrixXd& H, const Eigen::VectorXd& g
       cached_A_eq_ = A_eq;
     }
     cache_valid_ = true;
+    // The equality-constrained minimum leaves a row violated: the guessed active set first.
+    if (have_guess && !same_active_set && violated_rows(x, {}, nullptr) > 0 && solve_on_guessed_active_set(x)) {
+      solved_on_guess_ = true;
+      collect_multipliers();
+      remember_active_set();
+      return QpStatus::optimal;
+    }
   } else {
     // J = L^{-T}: then Jᵀ H J = I.
     R_.setZero(n, n);
@@ -400,6 +535,7 @@ QpStatus DenseQpSolver::solve(const Eigen::MatrixXd& H, const Eigen::VectorXd& g
   }
 
   collect_multipliers();
+  remember_active_set();
   if (cache_valid_ && factors_ready_) {
     // A call with the same H, A_eq and A_in may start from this solution's active set.
     cached_A_in_ = A_in;

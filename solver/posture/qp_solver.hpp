@@ -24,6 +24,18 @@
 // the KKT conditions (multipliers >= 0, every other row satisfied) it is the optimum, the unique
 // one of a strictly convex QP, found without the active-set iterations (to round-off the point
 // the full method finds). Otherwise the full method runs.
+//
+// A new QP of the same shape (the SQP's next iteration: new H, A_eq, A_in) whose equality-
+// constrained minimum violates a row first tries the inequalities and bounds active at the last
+// call's solution (guess_active_set, or a guess given by guess_active_rows): taken as equalities
+// next to A_eq — the equality phase's QR extended by the guessed columns only (a block update) —
+// the candidate is accepted only if it meets the KKT conditions (the guessed rows' multipliers
+// >= 0, every other row satisfied to the same 1e-11 the full method stops at), which make it the
+// unique optimum. Otherwise the working set is corrected (rows with a negative multiplier out,
+// violated rows in) and tried again, at most three sets in all, then the full method runs. This
+// skips forming J = L⁻ᵀQ (an n³ product, ~1 M instructions at n = 65) and adding the rows one at
+// a time, which a QP with an active friction cone or joint limit otherwise pays at every SQP
+// iteration. The solution agrees with the full method's to round-off (not bit for bit).
 #pragma once
 
 #include <vector>
@@ -48,8 +60,18 @@ public:
   const Eigen::VectorXd& inequality_multipliers() const { return lambda_in_; }
   const Eigen::VectorXd& bound_multipliers() const { return lambda_bound_; }  // + lower, - upper
   int iterations() const { return iterations_; }
+  // The last call's solution came from the guessed active set (see above).
+  bool solved_on_guessed_active_set() const { return solved_on_guess_; }
+  // The inequalities and bounds active at the last optimal solution, as offsets: inequality row i
+  // is i, the lower bound of variable j is n_in + 2j, its upper bound n_in + 2j + 1 (independent
+  // of the number of equalities). Empty after a call that did not end optimal.
+  std::vector<int> active_rows() const;
+  // Seeds the guess of the next call (e.g. the active rows of the previous frame's last QP):
+  // used when that call has n unknowns and n_in inequality rows.
+  void guess_active_rows(const std::vector<int>& rows, int n, int n_in);
   int max_iterations = 2000;
   bool block_equalities = true;
+  bool guess_active_set = true;  // false: the full method from the equality phase every time
 
 private:
   // Constraint k: k < n_eq equality rows; then inequality rows; then 2 n bound rows (lower i at
@@ -93,6 +115,22 @@ private:
   // x and the multipliers from the last active set with the new right-hand sides; false when
   // that point is not the optimum (a multiplier < 0 or an inactive row violated).
   bool solve_on_last_active_set(const Eigen::VectorXd& g, Eigen::VectorXd& x);
+  // The guessed active set taken as equalities; true and the solution when it meets the KKT
+  // conditions (after at most two corrections of the working set).
+  // Called after solve_equalities (its factors and w_); true and x when the working set is optimal.
+  bool solve_on_guessed_active_set(Eigen::VectorXd& x);
+  // The inequalities and bounds below -1e-11 at x, except those marked in skip (empty: none):
+  // their number, or 1 at the first one when out is null; otherwise their indices k into out.
+  int violated_rows(const Eigen::VectorXd& x, const std::vector<char>& skip, std::vector<int>* out);
+  void remember_active_set();
+  std::vector<int> guess_;  // active rows as in active_rows(), for a QP of n guess_n_, n_in guess_n_in_
+  std::vector<int> guess_work_, guess_next_;
+  int guess_n_ = -1, guess_n_in_ = -1;
+  bool solved_on_guess_ = false;
+  Eigen::MatrixXd guess_M_, guess_R_;
+  Eigen::HouseholderQR<Eigen::MatrixXd> guess_qr_;
+  Eigen::VectorXd guess_rhs_, guess_w_, guess_y_, guess_u_, guess_x_;
+  std::vector<char> guess_mark_;
   void collect_multipliers();
   Eigen::VectorXd d_, z_, r_, u_, np_;
   std::vector<int> active_;

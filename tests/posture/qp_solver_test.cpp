@@ -180,10 +180,13 @@ double relative_difference(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
 // A second call with the same H and A_eq (the SQP's second-order correction: new right-hand
 // sides) reuses the factors; with the same A_in it first tries the last solution's active set.
 // Either way the result is the fresh solver's (to round-off: the active-set shortcut solves the
-// same KKT system by another route). A changed H is noticed.
+// same KKT system by another route). A changed H is noticed. (The guess of a new QP's active set
+// is off here: with it a changed A_in or H would also reach the fresh result only to round-off,
+// and this test holds those to the bit; the guess has tests of its own below.)
 TEST(DenseQpSolver, ReusedFactorsGiveTheFreshSolversResult) {
   std::mt19937 rng(21);
   mp::DenseQpSolver reused;
+  reused.guess_active_set = false;
   int shortcuts = 0, full_runs = 0;
   for (int trial = 0; trial < 12; ++trial) {
     RandomQp q = random_qp(20, 6, 15, trial % 2 == 0 ? 0.1 : 1e3, 0.3, rng);
@@ -233,4 +236,114 @@ TEST(DenseQpSolver, ReusedFactorsGiveTheFreshSolversResult) {
   // Both routes were taken.
   EXPECT_GT(shortcuts, 0);
   EXPECT_GT(full_runs, 0);
+}
+
+namespace {
+
+// The KKT conditions of a QP solution with the solver's multipliers, as the largest violation.
+double kkt_violation(const RandomQp& q, const Eigen::VectorXd& x, const mp::DenseQpSolver& qp) {
+  const Eigen::VectorXd& le = qp.equality_multipliers();
+  const Eigen::VectorXd& li = qp.inequality_multipliers();
+  const Eigen::VectorXd& lb = qp.bound_multipliers();
+  double v = (q.Ae * x - q.be).cwiseAbs().maxCoeff();
+  v = std::max(v, -(q.Ai * x - q.bi).minCoeff());
+  v = std::max(v, -(x - q.lo).minCoeff());
+  v = std::max(v, -(q.hi - x).minCoeff());
+  v = std::max(v, -li.minCoeff());
+  v = std::max(v, (q.H * x + q.g - q.Ae.transpose() * le - q.Ai.transpose() * li - lb).cwiseAbs().maxCoeff());
+  for (int k = 0; k < li.size(); ++k) v = std::max(v, std::abs(li[k] * (q.Ai.row(k).dot(x) - q.bi[k])));
+  return std::max(v, 0.0);
+}
+
+std::vector<int> sorted(std::vector<int> v) {
+  std::sort(v.begin(), v.end());
+  return v;
+}
+
+}  // namespace
+
+// A sequence of QPs as an SQP makes them (H, A_eq, A_in and the right-hand sides all move a
+// little from one to the next): each new QP first tries the last one's active set, corrected at
+// most twice, and keeps it only if it meets the KKT conditions. Each result is the fresh solver's
+// to round-off, the guess is taken where the active set stays and refused where it changes (the
+// large steps), and turning the guess off gives the same optima.
+TEST(DenseQpSolver, TheLastActiveSetAsAGuessGivesTheFreshSolversOptimum) {
+  std::mt19937 rng(8);
+  int guessed = 0, refused = 0;
+  for (int sequence = 0; sequence < 6; ++sequence) {
+    mp::DenseQpSolver guessing, plain;
+    plain.guess_active_set = false;
+    // Tight inequalities and bounds: several are active at the optimum.
+    RandomQp q = random_qp(30, 8, 40, 0.02, 0.1, rng);
+    const Eigen::VectorXd x0 = 0.5 * (q.lo + q.hi);  // feasible, with a margin: kept so
+    for (int step = 0; step < 12; ++step) {
+      const double size = step % 4 == 3 ? 0.3 : 1e-3;  // every fourth step a large one
+      const Eigen::MatrixXd dH = random_matrix(30, 30, rng);
+      q.H += size * (dH * dH.transpose()) / 30.0;
+      q.Ae += size * random_matrix(8, 30, rng);
+      q.Ai += size * random_matrix(40, 30, rng);
+      q.g += size * random_matrix(30, 1, rng);
+      q.be = q.Ae * x0;
+      q.bi = q.Ai * x0 - (0.02 + 0.1 * size) * random_matrix(40, 1, rng).cwiseAbs();
+      Eigen::VectorXd x, x_plain, x_fresh;
+      ASSERT_EQ(guessing.solve(q.H, q.g, q.Ae, q.be, q.Ai, q.bi, q.lo, q.hi, x), mp::QpStatus::optimal);
+      if (step > 0) (guessing.solved_on_guessed_active_set() ? guessed : refused) += 1;
+      ASSERT_EQ(plain.solve(q.H, q.g, q.Ae, q.be, q.Ai, q.bi, q.lo, q.hi, x_plain), mp::QpStatus::optimal);
+      EXPECT_FALSE(plain.solved_on_guessed_active_set());
+      mp::DenseQpSolver fresh;
+      ASSERT_EQ(fresh.solve(q.H, q.g, q.Ae, q.be, q.Ai, q.bi, q.lo, q.hi, x_fresh), mp::QpStatus::optimal);
+      EXPECT_LT(relative_difference(x, x_fresh), 1e-9) << "sequence " << sequence << " step " << step;
+      EXPECT_EQ(x_plain, x_fresh);  // without the guess: the fresh solver's path, bit for bit
+      EXPECT_LT(relative_difference(guessing.inequality_multipliers(), fresh.inequality_multipliers()), 1e-8);
+      EXPECT_LT(relative_difference(guessing.bound_multipliers(), fresh.bound_multipliers()), 1e-8);
+      EXPECT_LT(relative_difference(guessing.equality_multipliers(), fresh.equality_multipliers()), 1e-8);
+      EXPECT_LT(kkt_violation(q, x, guessing), 1e-8) << "sequence " << sequence << " step " << step;
+      EXPECT_EQ(sorted(guessing.active_rows()), sorted(fresh.active_rows())) << "sequence " << sequence << " step " << step;
+    }
+  }
+  EXPECT_GT(guessed, 10);  // 19 of the 66 (most small steps keep the active set of ~20 rows, not all)
+  EXPECT_GT(refused, 0);
+}
+
+// A guess given from outside (the previous frame's active rows): a right one is taken; a wrong
+// one (rows that are not active, one that is violated) is corrected or refused, never wrong; one
+// for another shape (a row index beyond n_in + 2n) is ignored.
+TEST(DenseQpSolver, AGivenGuessIsUsedOnlyWhereItIsTheOptimum) {
+  std::mt19937 rng(13);
+  RandomQp q = random_qp(25, 6, 30, 0.02, 0.1, rng);
+  mp::DenseQpSolver first;
+  Eigen::VectorXd x_ref;
+  ASSERT_EQ(first.solve(q.H, q.g, q.Ae, q.be, q.Ai, q.bi, q.lo, q.hi, x_ref), mp::QpStatus::optimal);
+  const std::vector<int> active = first.active_rows();
+  ASSERT_GE(active.size(), 2u);  // the test needs an active set to guess
+  for (int offset : active) EXPECT_TRUE(offset >= 0 && offset < 30 + 2 * 25);
+
+  mp::DenseQpSolver right;
+  right.guess_active_rows(active, 25, 30);
+  Eigen::VectorXd x;
+  ASSERT_EQ(right.solve(q.H, q.g, q.Ae, q.be, q.Ai, q.bi, q.lo, q.hi, x), mp::QpStatus::optimal);
+  EXPECT_TRUE(right.solved_on_guessed_active_set());
+  EXPECT_LT(relative_difference(x, x_ref), 1e-10);
+
+  // Every inactive row: no multiplier of the right sign, and the true active rows violated.
+  std::vector<int> wrong;
+  for (int r = 0; r < 30; ++r)
+    if (std::find(active.begin(), active.end(), r) == active.end()) wrong.push_back(r);
+  mp::DenseQpSolver misled;
+  misled.guess_active_rows(wrong, 25, 30);
+  ASSERT_EQ(misled.solve(q.H, q.g, q.Ae, q.be, q.Ai, q.bi, q.lo, q.hi, x), mp::QpStatus::optimal);
+  EXPECT_LT(relative_difference(x, x_ref), 1e-9);
+  EXPECT_LT(kkt_violation(q, x, misled), 1e-8);
+  EXPECT_EQ(sorted(misled.active_rows()), sorted(active));
+
+  mp::DenseQpSolver other_shape;
+  other_shape.guess_active_rows({0, 30 + 2 * 25}, 25, 30);  // the second index is out of range
+  ASSERT_EQ(other_shape.solve(q.H, q.g, q.Ae, q.be, q.Ai, q.bi, q.lo, q.hi, x), mp::QpStatus::optimal);
+  EXPECT_FALSE(other_shape.solved_on_guessed_active_set());
+  EXPECT_EQ(x, x_ref);  // no guess: the fresh solver's path
+  mp::DenseQpSolver other_size;
+  other_size.guess_active_rows(active, 24, 30);  // for a QP of 24 unknowns
+  ASSERT_EQ(other_size.solve(q.H, q.g, q.Ae, q.be, q.Ai, q.bi, q.lo, q.hi, x), mp::QpStatus::optimal);
+  EXPECT_FALSE(other_size.solved_on_guessed_active_set());
+  EXPECT_EQ(x, x_ref);
 }
