@@ -228,6 +228,9 @@ constexpr double kFootSpeed = 0.5;  // m/s
 // the clip turn by about t / kGuideLever.
 constexpr double kGuideLever = 0.5;  // m
 constexpr double kFootStep = 0.03;  // m
+// `move` without `steps`: the share of a step by which the distance may exceed a whole number of
+// default steps without taking another (1e-3 of a 1 cm step: 10 µm).
+constexpr double kStepCountSlack = 1e-3;
 
 // `support ... at`: the palm's approach ends this far above the support point (m).
 constexpr double kSupportHover = 0.05;
@@ -702,7 +705,12 @@ BeginResult AssemblyExecutor::begin(const Operation& operation, const ExecutionC
             st.snap_over = k.over;
             st.snap_fixture = static_cast<int>(k.fixture);
           }
-          const int nominal = steps ? *steps : std::max(1, static_cast<int>(std::ceil(st.path_length / I.options.step_length)));
+          // A distance within kStepCountSlack steps of a whole number of steps takes that number:
+          // the clip starts where the last frame's solves left it, which may be up to the coupling's
+          // pose tolerance (1e-6 m) from the nominal point; ceil() of 3.0000001 gave hose_sweep's
+          // 3 cm lift a fourth frame in some rows and not in others.
+          const int nominal =
+              steps ? *steps : std::max(1, static_cast<int>(std::ceil(st.path_length / I.options.step_length - kStepCountSlack)));
           st.steps = nominal;
           st.u = 0.0;
           st.du_max = 1.0 / nominal;

@@ -266,12 +266,21 @@ CoupledSceneResult solve_scene(cable::CableSolver& cable, const std::vector<Mani
           return true;
       return false;
     };
-    bool need_k = false;
+    bool need_k = false, loaded = false;
     for (std::size_t t = 0; t < parts.size(); ++t)
-      for (const Holder& h : holders[t]) need_k = need_k || (parts[t].held[h.held].loaded && !prescribed(t, h));
+      for (const Holder& h : holders[t]) {
+        need_k = need_k || (parts[t].held[h.held].loaded && !prescribed(t, h));
+        loaded = loaded || parts[t].held[h.held].loaded;
+      }
     Eigen::MatrixXd K = Eigen::MatrixXd::Zero(6 * static_cast<Eigen::Index>(slots.size()), 6 * static_cast<Eigen::Index>(slots.size()));
     last_K.resize(0, 0);  // the skip of step 0 needs this iteration's K
-    if (settings.feedback && settings.exact_stiffness && !slots.empty() && need_k) {
+    // Every loaded hand prescribed: the postures take the constant wrench, but K is still formed
+    // for step 0, which then confirms the fixed point (the hands end within the pose tolerance of
+    // where the cable was solved, K·Δ within the wrench tolerance) instead of solving the cable
+    // again. K comes from the factorisation the solve left (back substitutions), a fraction of a
+    // cable solve: hose_sweep's 10 MPa push, 104 -> 59 cable solves.
+    const bool k_for_skip = !need_k && loaded && settings.skip_confirming_solve;
+    if (settings.feedback && settings.exact_stiffness && !slots.empty() && (need_k || k_for_skip)) {
       if (log) log->push_back({CableCall::Kind::stiffness, {}, {}, handles});
       const double stiffness_start = process_cpu_seconds();
       auto k = cable.stiffness(handles);

@@ -40,6 +40,9 @@ struct CouplingSettings {
   double torque_floor = 1e-4;         // N m
   bool feedback = true;               // false: the cable is solved and reported but not felt
   bool exact_stiffness = true;        // false: K = 0 (wrench frozen per iteration) — for comparison
+  // Hands all prescribed at the solved clip poses: confirm the fixed point from K·Δ (step 0 of
+  // solve_scene) rather than by another cable solve. false: always solve again (for comparison).
+  bool skip_confirming_solve = true;
   // After max_iterations, a fixed point within these looser tolerances is accepted (and reported
   // as not tight); 0 = off. For hands free within a path tolerance the posture's optimum is flat,
   // and the optimiser's own accuracy limits the fixed point to about 1e-5 m.
