@@ -588,8 +588,24 @@ bool PostureEvaluator::evaluate(const Eigen::VectorXd& z, bool derivatives) {
     for (std::size_t i = 0; i < P.loads.size(); ++i) {
       if (!P.loads[i].model) continue;
       const manikin::Matrix6Xd& J = frame_jacobian(P.loads[i].frame);
-      provider_kj_.noalias() = provider_jacobians[i] * J;
-      dtau_dz_.leftCols(n_q_).noalias() -= (J.transpose() * provider_kj_) * z_scale_.head(n_q_).asDiagonal();
+      // -Jᵀ P J diag(z scale), P the provider's derivative: J has non-zero columns only for the
+      // joints that move the frame (its chain, ~20 of 65), so the product is formed on those
+      // (hose_sweep's push: this term was a third of an evaluation with two held clips).
+      std::vector<int>& cols = chain_columns_;
+      cols.clear();
+      for (int j = 0; j < n_q_; ++j)
+        if (J.col(j).squaredNorm() != 0.0) cols.push_back(j);
+      const int c = static_cast<int>(cols.size());
+      provider_kj_.resize(6, c);
+      for (int a = 0; a < c; ++a) provider_kj_.col(a).noalias() = provider_jacobians[i] * J.col(cols[static_cast<std::size_t>(a)]);
+      for (int b = 0; b < c; ++b) {
+        const int jb = cols[static_cast<std::size_t>(b)];
+        const double scale = z_scale_[jb];
+        for (int a = 0; a < c; ++a) {
+          const int ja = cols[static_cast<std::size_t>(a)];
+          dtau_dz_(ja, jb) -= J.col(ja).dot(provider_kj_.col(b)) * scale;
+        }
+      }
     }
     for (const CompiledFoot& f : P.feet) {
       const manikin::Matrix6Xd& J = frame_jacobian(f.frame);

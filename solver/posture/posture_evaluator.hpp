@@ -173,6 +173,7 @@ private:
   std::vector<Matrix6d> provider_jacobians_;
   Eigen::Matrix3Xd dml_dq_;
   Eigen::MatrixXd provider_kj_;
+  std::vector<int> chain_columns_;  // the non-zero columns of a load frame's Jacobian
   Eigen::RowVectorXd row_q_;
   manikin::Matrix6Xd frame_j_, point_j_, point_j2_;
   std::vector<manikin::Matrix6Xd> frame_jacobians_;  // per model frame, filled on demand

@@ -11,7 +11,7 @@ constexpr double kEps = 1e-14;
 constexpr double kViolation = 1e-11;  // a constraint is violated below this slack
 // Working sets tried from a guessed active set before the full method: the guess, then up to two
 // corrections (rows with a negative multiplier dropped, violated rows taken in).
-constexpr int kGuessAttempts = 3;
+constexpr int kGuessAttempts = 6;
 }  // namespace
 
 void DenseQpSolver::normal(int k, Eigen::VectorXd& out) const {
@@ -327,9 +327,10 @@ void DenseQpSolver::remember_active_set() {
   for (int pos = n_eq_; pos < iq_; ++pos) guess_.push_back(active_[static_cast<std::size_t>(pos)] - n_eq_);
   guess_n_ = n_;
   guess_n_in_ = n_in_;
+  last_optimal_ = true;
 }
 
-std::vector<int> DenseQpSolver::active_rows() const { return guess_n_ == n_ ? guess_ : std::vector<int>{}; }
+std::vector<int> DenseQpSolver::active_rows() const { return last_optimal_ ? guess_ : std::vector<int>{}; }
 
 void DenseQpSolver::guess_active_rows(const std::vector<int>& rows, int n, int n_in) {
   guess_.clear();
@@ -377,7 +378,7 @@ QpStatus DenseQpSolver::solve(const Eigen::MatrixXd& H, const Eigen::VectorXd& g
   solved_on_guess_ = false;
   const bool have_guess =
       guess_active_set && block_equalities && n_eq_ > 0 && !guess_.empty() && guess_n_ == n_ && guess_n_in_ == n_in_;
-  guess_n_ = -1;  // remembered again by an optimal return below
+  last_optimal_ = false;  // set by an optimal return (remember_active_set)
 
   // The same H and A_eq as the last call (the SQP's second-order correction): same factors.
   const bool reuse = cache_valid_ && block_equalities && n_eq_ > 0 && cached_H_.rows() == H.rows() &&
@@ -430,7 +431,7 @@ QpStatus DenseQpSolver::solve(const Eigen::MatrixXd& H, const Eigen::VectorXd& g
     }
     cache_valid_ = true;
     // The equality-constrained minimum leaves a row violated: the guessed active set first.
-    if (have_guess && !same_active_set && violated_rows(x, {}, nullptr) > 0 && solve_on_guessed_active_set(x)) {
+    if (have_guess && violated_rows(x, {}, nullptr) > 0 && solve_on_guessed_active_set(x)) {
       solved_on_guess_ = true;
       collect_multipliers();
       remember_active_set();

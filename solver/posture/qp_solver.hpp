@@ -127,6 +127,7 @@ private:
   std::vector<int> guess_work_, guess_next_;
   int guess_n_ = -1, guess_n_in_ = -1;
   bool solved_on_guess_ = false;
+  bool last_optimal_ = false;  // the last call ended optimal (a failed call keeps the guess it had)
   Eigen::MatrixXd guess_M_, guess_R_;
   Eigen::HouseholderQR<Eigen::MatrixXd> guess_qr_;
   Eigen::VectorXd guess_rhs_, guess_w_, guess_y_, guess_u_, guess_x_;
