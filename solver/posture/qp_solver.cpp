@@ -9,8 +9,10 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kEps = 1e-14;
 constexpr double kViolation = 1e-11;  // a constraint is violated below this slack
-// Working sets tried from a guessed active set before the full method: the guess, then up to two
-// corrections (rows with a negative multiplier dropped, violated rows taken in).
+// Working sets tried from a guessed active set before the full method: the guess, then up to five
+// corrections (rows with a negative multiplier dropped, violated rows taken in). Each costs a
+// block update (~0.1 M instructions at n = 65), the full method about 1.5 M; 3 -> 6 took the 10 MPa
+// push from 82 to 69 full inequality phases, 10 gave 68.
 constexpr int kGuessAttempts = 6;
 }  // namespace
 

@@ -32,7 +32,7 @@
 // the candidate is accepted only if it meets the KKT conditions (the guessed rows' multipliers
 // >= 0, every other row satisfied to the same 1e-11 the full method stops at), which make it the
 // unique optimum. Otherwise the working set is corrected (rows with a negative multiplier out,
-// violated rows in) and tried again, at most three sets in all, then the full method runs. This
+// violated rows in) and tried again, at most six sets in all, then the full method runs. This
 // skips forming J = L⁻ᵀQ (an n³ product, ~1 M instructions at n = 65) and adding the rows one at
 // a time, which a QP with an active friction cone or joint limit otherwise pays at every SQP
 // iteration. The solution agrees with the full method's to round-off (not bit for bit).
@@ -116,7 +116,7 @@ private:
   // that point is not the optimum (a multiplier < 0 or an inactive row violated).
   bool solve_on_last_active_set(const Eigen::VectorXd& g, Eigen::VectorXd& x);
   // The guessed active set taken as equalities; true and the solution when it meets the KKT
-  // conditions (after at most two corrections of the working set).
+  // conditions (after at most five corrections of the working set).
   // Called after solve_equalities (its factors and w_); true and x when the working set is optimal.
   bool solve_on_guessed_active_set(Eigen::VectorXd& x);
   // The inequalities and bounds below -1e-11 at x, except those marked in skip (empty: none):
