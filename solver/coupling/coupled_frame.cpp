@@ -177,6 +177,11 @@ CoupledSceneResult solve_scene(cable::CableSolver& cable, const std::vector<Mani
   };
 
   Eigen::MatrixXd last_K;  // the stiffness of the last iteration (feedback, exact)
+  // Per slot: the stiffness the postures' cable model used (0 for a hand prescribed at the solved
+  // pose, and without exact stiffness), and how far the hands ended from where the cable is solved
+  // next (0 after a full step; the relaxed steps leave the cable short of the hands).
+  std::vector<Matrix6d> used_K(slots.size(), Matrix6d::Zero());
+  double offset = 0.0;
   for (int it = 0; it <= settings.max_iterations; ++it) {
     // 0. The hands left the clips within the pose tolerance of where the cable was solved: the
     // cable's wrench there is W + K·Δ to first order; when K·Δ is within the wrench tolerance too,
@@ -227,16 +232,24 @@ CoupledSceneResult solve_scene(cable::CableSolver& cable, const std::vector<Mani
       for (std::size_t k = 0; k < slots.size(); ++k) wrench[k] = as_vector(cable.handle_wrench(slots[k].handle));
     }
 
-    // 2. Converged? (poses and wrenches of two successive iterations agree)
+    // 2. Converged? The two solvers agree: the cable is solved where the hands hold the clips
+    // (within the pose tolerance), and its wrench there is the one the postures balanced — their
+    // model W + K·Δ about the last solve, evaluated at the new poses — within the relative wrench
+    // tolerance. (Comparing two successive wrenches instead demanded that the clips stop moving:
+    // hands free within a path tolerance crept on by ~1e-7 m per iteration, and wiring_harness
+    // took 3 to 8 coupling iterations per frame where the models agreed after 2.)
     if (have_posture) {
       double dpose = 0.0, dwrench = 0.0;
-      dpose = residual;
+      dpose = settings.feedback ? offset : residual;
       for (std::size_t k = 0; k < slots.size(); ++k) {
-        const double df = (wrench[k].head<3>() - previous_wrench[k].head<3>()).norm() / (wrench[k].head<3>().norm() + settings.force_floor);
-        const double dt = (wrench[k].tail<3>() - previous_wrench[k].tail<3>()).norm() / (wrench[k].tail<3>().norm() + settings.torque_floor);
+        Vector6d delta;
+        delta << poses[k].translation() - previous_pose[k].translation(), log_so3(poses[k].linear() * previous_pose[k].linear().transpose());
+        const Vector6d predicted = previous_wrench[k] + used_K[k] * delta;
+        const double df = (wrench[k].head<3>() - predicted.head<3>()).norm() / (wrench[k].head<3>().norm() + settings.force_floor);
+        const double dt = (wrench[k].tail<3>() - predicted.tail<3>()).norm() / (wrench[k].tail<3>().norm() + settings.torque_floor);
         dwrench = std::max({dwrench, df, dt});
       }
-      result.pose_change = dpose * settings.position_tolerance;
+      result.pose_change = residual * settings.position_tolerance;
       result.wrench_change = dwrench;
       result.pose_change_history.push_back(result.pose_change);
       if ((dpose <= 1.0 && dwrench <= settings.relative_wrench_tolerance) || !settings.feedback) {
@@ -292,6 +305,14 @@ CoupledSceneResult solve_scene(cable::CableSolver& cable, const std::vector<Mani
       K = k.value();
       last_K = K;
     }
+    std::vector<char> slot_prescribed(slots.size(), 0);
+    for (std::size_t t = 0; t < parts.size(); ++t)
+      for (const Holder& h : holders[t])
+        if (prescribed(t, h)) slot_prescribed[static_cast<std::size_t>(h.slot)] = 1;
+    for (std::size_t k = 0; k < slots.size(); ++k)
+      used_K[k] = settings.feedback && last_K.size() > 0 && !slot_prescribed[k]
+                      ? K.block<6, 6>(6 * static_cast<Eigen::Index>(k), 6 * static_cast<Eigen::Index>(k)).eval()
+                      : Matrix6d::Zero().eval();
     for (std::size_t t = 0; t < parts.size(); ++t) {
       // A manikin that does not feel the cable has the same posture in every iteration.
       if (have_posture && !feels_cable(t)) continue;
@@ -361,6 +382,7 @@ CoupledSceneResult solve_scene(cable::CableSolver& cable, const std::vector<Mani
     else if (residual < 0.9 * previous_residual)
       relaxation = std::min(1.0, 2.0 * relaxation);
     previous_residual = residual;
+    offset = 0.0;
     for (std::size_t k = 0; k < slots.size(); ++k) {
       if (relaxation >= 1.0 || !settings.feedback) {
         poses[k] = from_hands[k];
@@ -370,6 +392,8 @@ CoupledSceneResult solve_scene(cable::CableSolver& cable, const std::vector<Mani
         T.linear() = a.slerp(relaxation, b).toRotationMatrix();
         T.translation() = (1.0 - relaxation) * poses[k].translation() + relaxation * from_hands[k].translation();
         poses[k] = T;
+        offset = std::max({offset, (from_hands[k].translation() - T.translation()).norm() / settings.position_tolerance,
+                           log_so3(from_hands[k].linear() * T.linear().transpose()).norm() / settings.angle_tolerance});
       }
     }
     if (slots.empty()) {
