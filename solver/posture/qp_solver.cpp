@@ -243,13 +243,13 @@ bool DenseQpSolver::solve_on_guessed_active_set(Eigen::VectorXd& x) {
         guess_rhs_[m + j] = (b % 2 == 0) ? (*lo_)[b / 2] : -(*hi_)[b / 2];
       }
     }
-    llt_.matrixL().solveInPlace(guess_M_);
-    guess_M_.applyOnTheLeft(qr_.householderQ().adjoint());
     guess_R_.setZero(q, q);
     guess_R_.topLeftCorner(m, m) = qr.topLeftCorner(m, m).triangularView<Eigen::Upper>();
-    guess_R_.topRightCorner(m, a) = guess_M_.topRows(m);
     guess_y_ = w_;  // becomes diag(I, Q₂)ᵀ w
-    if (a > 0) {
+    if (a > 0) {  // (an empty working set — every guessed row dropped — is the equality phase's point)
+      llt_.matrixL().solveInPlace(guess_M_);
+      guess_M_.applyOnTheLeft(qr_.householderQ().adjoint());
+      guess_R_.topRightCorner(m, a) = guess_M_.topRows(m);
       guess_qr_.compute(guess_M_.bottomRows(n - m));
       guess_R_.bottomRightCorner(a, a) = guess_qr_.matrixQR().topRows(a).triangularView<Eigen::Upper>();
       guess_y_.tail(n - m).applyOnTheLeft(guess_qr_.householderQ().adjoint());
