@@ -280,9 +280,12 @@ CoupledSceneResult solve_scene(cable::CableSolver& cable, const std::vector<Mani
       return false;
     };
     bool need_k = false, loaded = false;
+    std::vector<char> slot_prescribed(slots.size(), 0);
     for (std::size_t t = 0; t < parts.size(); ++t)
       for (const Holder& h : holders[t]) {
-        need_k = need_k || (parts[t].held[h.held].loaded && !prescribed(t, h));
+        const bool p = prescribed(t, h);
+        if (p) slot_prescribed[static_cast<std::size_t>(h.slot)] = 1;
+        need_k = need_k || (parts[t].held[h.held].loaded && !p);
         loaded = loaded || parts[t].held[h.held].loaded;
       }
     Eigen::MatrixXd K = Eigen::MatrixXd::Zero(6 * static_cast<Eigen::Index>(slots.size()), 6 * static_cast<Eigen::Index>(slots.size()));
@@ -291,7 +294,7 @@ CoupledSceneResult solve_scene(cable::CableSolver& cable, const std::vector<Mani
     // for step 0, which then confirms the fixed point (the hands end within the pose tolerance of
     // where the cable was solved, K·Δ within the wrench tolerance) instead of solving the cable
     // again. K comes from the factorisation the solve left (back substitutions), a fraction of a
-    // cable solve: hose_sweep's 10 MPa push, 104 -> 59 cable solves.
+    // cable solve: hose_sweep's 10 MPa push, 104 -> 55 cable solves.
     const bool k_for_skip = !need_k && loaded && settings.skip_confirming_solve;
     if (settings.feedback && settings.exact_stiffness && !slots.empty() && (need_k || k_for_skip)) {
       if (log) log->push_back({CableCall::Kind::stiffness, {}, {}, handles});
@@ -305,10 +308,6 @@ CoupledSceneResult solve_scene(cable::CableSolver& cable, const std::vector<Mani
       K = k.value();
       last_K = K;
     }
-    std::vector<char> slot_prescribed(slots.size(), 0);
-    for (std::size_t t = 0; t < parts.size(); ++t)
-      for (const Holder& h : holders[t])
-        if (prescribed(t, h)) slot_prescribed[static_cast<std::size_t>(h.slot)] = 1;
     for (std::size_t k = 0; k < slots.size(); ++k)
       used_K[k] = settings.feedback && last_K.size() > 0 && !slot_prescribed[k]
                       ? K.block<6, 6>(6 * static_cast<Eigen::Index>(k), 6 * static_cast<Eigen::Index>(k)).eval()

@@ -36,6 +36,13 @@ double DenseQpSolver::slack(int k, const Eigen::VectorXd& x) const {
   return (b % 2 == 0) ? x[i] - (*lo_)[i] : (*hi_)[i] - x[i];
 }
 
+double DenseQpSolver::rhs(int k) const {
+  if (k < n_eq_) return (*b_eq_)[k];
+  if (k < n_eq_ + n_in_) return (*b_in_)[k - n_eq_];
+  const int b = k - n_eq_ - n_in_;
+  return (b % 2 == 0) ? (*lo_)[b / 2] : -(*hi_)[b / 2];  // an upper bound: -x >= -hi
+}
+
 bool DenseQpSolver::add_constraint(Eigen::VectorXd& d) {
   const int n = n_;
   // n active constraints already span the space: another one is dependent on them.
@@ -180,17 +187,7 @@ bool DenseQpSolver::solve_on_last_active_set(const Eigen::VectorXd& g, Eigen::Ve
   const int n = n_, q = iq_;
   // Right-hand sides of the active rows, normal·x = rhs (an upper bound's normal is -e_i).
   active_rhs_.resize(q);
-  for (int pos = 0; pos < q; ++pos) {
-    const int k = active_[static_cast<std::size_t>(pos)];
-    if (k < n_eq_) {
-      active_rhs_[pos] = (*b_eq_)[k];
-    } else if (k < n_eq_ + n_in_) {
-      active_rhs_[pos] = (*b_in_)[k - n_eq_];
-    } else {
-      const int b = k - n_eq_ - n_in_;
-      active_rhs_[pos] = (b % 2 == 0) ? (*lo_)[b / 2] : -(*hi_)[b / 2];
-    }
-  }
+  for (int pos = 0; pos < q; ++pos) active_rhs_[pos] = rhs(active_[static_cast<std::size_t>(pos)]);
   // x = J y with JᵀHJ = I and the active normals' Jᵀ N = [R; 0]: Rᵀ y_1 = rhs, y_2 = -(Jᵀg)_2,
   // multipliers R u = y_1 + (Jᵀg)_1.
   const auto R = R_.topLeftCorner(q, q).triangularView<Eigen::Upper>();
@@ -224,24 +221,16 @@ bool DenseQpSolver::solve_on_guessed_active_set(Eigen::VectorXd& x) {
     const int a = static_cast<int>(work.size()), q = m + a;
     if (q > n) return false;
     guess_mark_.assign(static_cast<std::size_t>(total), 0);
-    // The working set's normals as columns and their right-hand sides (an upper bound's normal
-    // is -e_i, its right-hand side -hi_i).
+    // The working set's normals as columns and their right-hand sides.
     guess_M_.resize(n, a);
     guess_rhs_.resize(q);
     guess_rhs_.head(m) = *b_eq_;
     for (int j = 0; j < a; ++j) {
       const int k = work[static_cast<std::size_t>(j)];
       guess_mark_[static_cast<std::size_t>(k)] = 1;
-      auto column = guess_M_.col(j);
-      if (k < n_eq_ + n_in_) {
-        column = A_in_->row(k - n_eq_).transpose();
-        guess_rhs_[m + j] = (*b_in_)[k - n_eq_];
-      } else {
-        const int b = k - n_eq_ - n_in_;
-        column.setZero();
-        column[b / 2] = (b % 2 == 0) ? 1.0 : -1.0;
-        guess_rhs_[m + j] = (b % 2 == 0) ? (*lo_)[b / 2] : -(*hi_)[b / 2];
-      }
+      normal(k, np_);
+      guess_M_.col(j) = np_;
+      guess_rhs_[m + j] = rhs(k);
     }
     guess_R_.setZero(q, q);
     guess_R_.topLeftCorner(m, m) = qr.topLeftCorner(m, m).triangularView<Eigen::Upper>();

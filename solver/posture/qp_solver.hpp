@@ -78,6 +78,7 @@ private:
   // n_eq + n_in + 2i, upper at +1).
   void normal(int k, Eigen::VectorXd& out) const;
   double slack(int k, const Eigen::VectorXd& x) const;  // a·x - b (>= 0 feasible)
+  double rhs(int k) const;                              // b of constraint k (as normal(k): -hi for an upper bound)
   bool add_constraint(Eigen::VectorXd& d);
   void delete_constraint(int position);
   // Block equality phase: x and u for the equalities; false when they are dependent.
@@ -115,9 +116,9 @@ private:
   // x and the multipliers from the last active set with the new right-hand sides; false when
   // that point is not the optimum (a multiplier < 0 or an inactive row violated).
   bool solve_on_last_active_set(const Eigen::VectorXd& g, Eigen::VectorXd& x);
-  // The guessed active set taken as equalities; true and the solution when it meets the KKT
-  // conditions (after at most five corrections of the working set).
-  // Called after solve_equalities (its factors and w_); true and x when the working set is optimal.
+  // The guessed active set taken as equalities, after solve_equalities (its factors and w_);
+  // true and x when a working set (the guess or one of at most five corrections) meets the KKT
+  // conditions.
   bool solve_on_guessed_active_set(Eigen::VectorXd& x);
   // The inequalities and bounds below -1e-11 at x, except those marked in skip (empty: none):
   // their number, or 1 at the first one when out is null; otherwise their indices k into out.
@@ -130,7 +131,7 @@ private:
   bool last_optimal_ = false;  // the last call ended optimal (a failed call keeps the guess it had)
   Eigen::MatrixXd guess_M_, guess_R_;
   Eigen::HouseholderQR<Eigen::MatrixXd> guess_qr_;
-  Eigen::VectorXd guess_rhs_, guess_w_, guess_y_, guess_u_, guess_x_;
+  Eigen::VectorXd guess_rhs_, guess_y_, guess_u_, guess_x_;
   std::vector<char> guess_mark_;
   void collect_multipliers();
   Eigen::VectorXd d_, z_, r_, u_, np_;

@@ -144,6 +144,36 @@ TEST(CoupledFrame, FeedbackMovesTheHandInTheDirectionOfTheCableForce) {
 
 // Exact K vs K = 0; the iteration counts are printed (measured:
 // exact K 12 / 16, K = 0 7 / 7 for EI = 0.5 / 2 N m^2 — exact K is NOT faster here, see docs/coupling.md §4).
+// A hand held completely at the clip's pose (a frame target without rotation freedom) feels the
+// constant wrench; the frame is then confirmed from K·Δ instead of a second cable solve. Both
+// ways the same posture (one posture solve each, the same problem) and a wrench that agrees with
+// the re-solved one to the coupling's tolerance.
+TEST(CoupledFrame, APrescribedHandIsConfirmedWithoutASecondCableSolve) {
+  CoupledSceneResult result[2];
+  for (int skip = 0; skip < 2; ++skip) {
+    Scene s = make_scene(2.0);
+    s.problem.guided_points.clear();
+    s.problem.frame_targets.push_back({"right hand", "right_hand_grip", s.nominal, posture::RotationFreedom::none});
+    std::vector<ManikinPart> parts(1);
+    parts[0].solver = s.posture.get();
+    parts[0].problem = s.problem;
+    parts[0].held = s.held;
+    CouplingSettings settings;
+    settings.skip_confirming_solve = skip == 1;
+    result[skip] = solve_scene(*s.cable, parts, settings);
+    ASSERT_TRUE(result[skip].converged) << result[skip].message;
+    EXPECT_EQ(result[skip].manikins[0].solves, 1);
+    EXPECT_GT(result[skip].manikins[0].held[0].on_cable.force.norm(), 1.0);  // the rod loads the hand
+  }
+  EXPECT_EQ(result[0].cable_solves, 2);  // solved, then solved again at the hand's pose
+  EXPECT_EQ(result[1].cable_solves, 1);  // solved once, confirmed by K·Δ
+  EXPECT_EQ(result[0].manikins[0].posture.configuration, result[1].manikins[0].posture.configuration);
+  const auto& a = result[0].manikins[0].held[0].on_cable;
+  const auto& b = result[1].manikins[0].held[0].on_cable;
+  EXPECT_LE((a.force - b.force).norm(), 1e-6 * (a.force.norm() + 1e-3));
+  EXPECT_LE((a.torque - b.torque).norm(), 1e-6 * (a.torque.norm() + 1e-4));
+}
+
 TEST(CoupledFrame, ExactStiffnessFindsTheMoreComfortableFixedPoint) {
   int compared = 0;
   for (double EI : {0.5, 2.0}) {

@@ -317,16 +317,11 @@ TEST(Parser, InstructionsAtTopLevelOnlyInSnippets) {
 }
 
 TEST(Parser, ResetIsAnInstructionWithoutOperands) {
-  SourceManager sources;
-  const auto id = sources.add("repl", "reset\nreset scene");
-  DiagnosticEngine diagnostics(sources);
-  auto s = parse_snippet(sources.file(id), diagnostics);
-  // `reset` alone is the instruction; a word after it is not part of it.
-  ASSERT_TRUE(diagnostics.has_errors());
-  ASSERT_GE(s->statements.size(), 1u);
-  EXPECT_EQ(s->statements[0]->kind, ast::StmtKind::reset);
-  EXPECT_EQ(to_sexpr(*s->statements[0]), "(reset)");
-  EXPECT_NE(diagnostics.render_all_text().find("2:7"), std::string::npos) << diagnostics.render_all_text();
+  EXPECT_EQ(in_task("reset"), "(reset)");
+  // `reset` alone is the instruction: a word after it is an error at that word.
+  const auto e = errs("task t {\n  reset scene\n}\n");
+  ASSERT_FALSE(e.empty());
+  EXPECT_EQ(e[0].substr(0, 4), "2:9 ") << e[0];
 }
 
 // ---------------------------------------------------------------------------------------------
