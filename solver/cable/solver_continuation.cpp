@@ -358,7 +358,12 @@ bool CableSolver::Impl::solve_cold(SolveReport& total) {
   hg0 = hg1 = 1.0;
   set_homotopy(1.0);
   const SolverState start = cur;
-  static constexpr double kStarts[] = {-2.0, -1.0, 0.0, 1.0, 0.5};
+  // -2: the current state, -1: the energy-chosen guess, else that share everywhere; -3: the
+  // energy-chosen guess with the free ends dropped onto the shapes below them (first, where a free
+  // end would land on one: a straight end sticking out into the air is far from where it lies,
+  // and Newton from there meets the end-on fold of the cable onto the shape).
+  std::vector<double> starts = {-2.0, -1.0, 0.0, 1.0, 0.5};
+  if (free_end_lands_on_a_shape()) starts.insert(starts.begin(), -3.0);
   SolverState fallback;
   bool have_fallback = false;
   SolveReport fallback_report;
@@ -374,13 +379,14 @@ bool CableSolver::Impl::solve_cold(SolveReport& total) {
     fallback_report = total;
     have_fallback = true;
   }
-  for (double share : kStarts) {
-    if (share == -2.0)
-      cur = start;
-    else {
-      cur = start;
+  for (double share : starts) {
+    cur = start;
+    if (share == -3.0) {
+      dropped_free_ends = true;
+      initial_guess(cur);
+      dropped_free_ends = false;
+    } else if (share != -2.0)
       initial_guess(cur, share);
-    }
     const SolverState guess = cur;
     hg0 = 1.0;
     set_homotopy(1.0);

@@ -229,6 +229,9 @@ struct CableSolver::Impl {
   /// Scenes the relaxed continuation is tried first for: a free end with natural curvature, or a
   /// free group whose clips are all on one cable (a tip load).
   bool prefer_relaxed_start() const;
+  /// A free cable end (beyond its outermost clip) that, dropped from that clip along gravity,
+  /// reaches a contact shape: the straight guess is far from where it lies.
+  bool free_end_lands_on_a_shape() const;
   /// Adaptive continuation of the converged state at lambda = 0 to lambda = 1 (full predictor).
   bool continue_adaptive(SolveReport& total);
   /// A continuation point is accepted (converged, or stalled at round-off with a step < 1e-9).
@@ -275,6 +278,8 @@ struct CableSolver::Impl {
   double hk0 = 1.0, hk1 = 1.0;
   double curvature_scale = 1.0;    ///< factor on the natural curvature K0_1, K0_2 (not the twist)
   bool natural_free_ends = false;  ///< the guess puts free cable ends in their natural shape
+  /// The guess drops free cable ends: they hang along gravity and lie on the contact shapes they meet.
+  bool dropped_free_ends = false;
   /// The tangent predictor also accounts for the change of gravity and curvature scale (adaptive
   /// continuation only; the legacy gravity ramp predicts from the pose change alone).
   bool full_predictor = false;

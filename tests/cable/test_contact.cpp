@@ -296,3 +296,113 @@ TEST(Contact, InvalidContactSettingsAreNamed) {
   net.cables[0].contact_radius = std::nan("");
   EXPECT_FALSE(CableModel::create(net).ok());
 }
+
+namespace {
+
+/// Suspended part of a heavy, inextensible cable hanging from a pin (no moment) at height h above
+/// the line where it lies on a frictionless rigid floor, its far end free: no horizontal force
+/// anywhere (nothing horizontal acts on the lying part), the floor's point reaction R at the
+/// touchdown, zero curvature there (the lying part is straight). From the touchdown (sigma = 0,
+/// horizontal) upwards: EI theta'' = (R - q sigma) cos theta, theta(0) = theta'(0) = 0. The part
+/// under the pin hangs straight down (theta = pi/2, theta' = 0: no moment at the pin), so the curve
+/// must reach the vertical with zero curvature: the separatrix between curves that turn back
+/// (theta' = 0 below pi/2: R too small) and curves that overturn (theta > pi/2: R too large). R by
+/// bisection (RK4, steps of 20 micrometres); then the straight vertical part up to the pin.
+struct HangingOntoFloor {
+  double suspended = 0.0;  ///< arc length from the pin to the touchdown
+  double reaction = 0.0;   ///< R: the floor's point force at the touchdown
+  double run = 0.0;        ///< horizontal distance pin -> touchdown
+};
+
+HangingOntoFloor hanging_onto_floor(double h, double EI, double q) {
+  const double half_pi = std::numbers::pi / 2;
+  struct Shot {
+    bool overturns;
+    double s, x, y;  // where it comes closest to the vertical
+  };
+  auto shoot = [&](double R) {
+    const double ds = 2e-5;
+    double th = 0.0, w = 0.0, x = 0.0, y = 0.0, s = 0.0;
+    auto f = [&](double sig, double t) { return (R - q * sig) * std::cos(t) / EI; };
+    for (int i = 0; i < 1000000; ++i) {
+      const double k1t = w, k1w = f(s, th);
+      const double k2t = w + 0.5 * ds * k1w, k2w = f(s + 0.5 * ds, th + 0.5 * ds * k1t);
+      const double k3t = w + 0.5 * ds * k2w, k3w = f(s + 0.5 * ds, th + 0.5 * ds * k2t);
+      const double k4t = w + ds * k3w, k4w = f(s + ds, th + ds * k3t);
+      const double th1 = th + ds / 6 * (k1t + 2 * k2t + 2 * k3t + k4t);
+      const double w1 = w + ds / 6 * (k1w + 2 * k2w + 2 * k3w + k4w);
+      if (th1 > half_pi) return Shot{true, s, x, y};
+      if (i > 10 && w1 <= 0.0) return Shot{false, s, x, y};
+      x += ds * std::cos(0.5 * (th + th1));
+      y += ds * std::sin(0.5 * (th + th1));
+      s += ds;
+      th = th1;
+      w = w1;
+    }
+    return Shot{false, s, x, y};
+  };
+  double lo = 0.0, hi = 10.0 * q * std::cbrt(EI / q);
+  Shot last{};
+  for (int it = 0; it < 50; ++it) {
+    const double R = 0.5 * (lo + hi);
+    last = shoot(R);
+    (last.overturns ? hi : lo) = R;
+  }
+  return {last.s + (h - last.y), 0.5 * (lo + hi), last.x};
+}
+
+}  // namespace
+
+TEST(Contact, AFreeEndFallsOntoTheFloorFromABallClip) {
+  // 2 m of a light cable (EI 0.01 N m^2, 0.2 kg/m, r 5 mm) hanging from a ball clip at 0.5 m, its
+  // free end on the floor: the cold start drops the free end onto the floor (the straight end in
+  // the air is far from this shape; Newton from there stalled at the end-on fold). Frictionless:
+  // the clip carries no horizontal force, the lying part lies straight along the clip's declared
+  // direction, and the suspended part is the heavy elastica of hanging_onto_floor.
+  const double r = 0.005, EI = 0.01, q = 0.2 * 9.80665, L = 2.0, h = 0.5;
+  NetworkSpec net;
+  net.cables.push_back(uniform_cable("lead", L, make_stiffness(1e5, EI, EI, EI, 0.2), 400));
+  net.cables[0].contact_radius = r;
+  net.clips.push_back(
+      make_clip("top", 0, 0.0, ClipType::Ball, pose_with_direction(Vector3d(0, 0, h), Vector3d::UnitX())));
+  net.contact.shapes.push_back(Shape::plane(Vector3d::Zero(), Vector3d::UnitZ()));
+  CableSolver s = make(net);
+  const SolveReport rep = s.solve();
+  ASSERT_TRUE(rep.ok()) << rep.message;
+  EXPECT_TRUE(rep.stable);
+  const auto [fb, mb] = balance(s);
+  EXPECT_LT(fb, 1e-9);
+  EXPECT_LT(mb, 1e-9);
+  expect_admissible(s);
+  // The lying nodes' height (the penalty's rest under one element's weight) and the reference.
+  const CableShape shape = s.shape(0);
+  const std::vector<Vector3d>& x = shape.nodes;
+  const double z_lying = x.back().z();
+  EXPECT_NEAR(z_lying, r, 0.5e-4);
+  const HangingOntoFloor ref = hanging_onto_floor(h - z_lying, EI, q);
+  const ClipWrench top = s.clip_wrenches()[0];
+  EXPECT_LT(std::hypot(top.force.x(), top.force.y()), 1e-9 * q * L);
+  // The clip carries the suspended weight less the floor's point reaction.
+  // Measured at 400 elements: 0.97193 N against 0.97076 N.
+  EXPECT_NEAR(top.force.z(), q * ref.suspended - ref.reaction, 0.005 * (q * ref.suspended - ref.reaction));
+  // Lying along +x, straight, from where the reference puts the touchdown.
+  for (size_t i = 0; i < x.size(); ++i) {
+    EXPECT_NEAR(x[i].y(), 0.0, 1e-9);
+    const double si = shape.arc_length[i];
+    if (si > ref.suspended + 0.1) {
+      EXPECT_NEAR(x[i].z(), z_lying, 1e-6) << "node " << i;
+    }
+  }
+  EXPECT_NEAR(x.back().x(), ref.run + (L - ref.suspended), 0.002);  // 1.64918 m against 1.64861 m
+  // The floor's largest point force (the touchdown reaction) where the reference puts it.
+  double peak = 0.0, at = 0.0, floor_total = 0.0;
+  for (const ContactForce& c : s.contact_forces()) {
+    floor_total += c.normal_force;
+    if (c.normal_force > peak) {
+      peak = c.normal_force;
+      at = c.arc_length;
+    }
+  }
+  EXPECT_NEAR(at, ref.suspended, 0.01);  // 0.700 m against 0.702 m
+  EXPECT_NEAR(floor_total, q * L - top.force.z(), 1e-9 * q * L);
+}
