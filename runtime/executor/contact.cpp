@@ -4,6 +4,7 @@
 #include <algorithm>
 
 #include "runtime/executor/executor_impl.hpp"
+#include "solver/posture/triangle_mesh.hpp"
 
 namespace marionette::runtime::exec {
 
@@ -29,7 +30,18 @@ std::vector<geometry::Shape> contact_shapes(const Scene& s) {
         add(geometry::Shape::capsule(ev(g.from), ev(g.to), g.radius), g.name, g.friction);
         break;
       case GeometryKind::plane: add(geometry::Shape::plane(ev(g.point), ev(g.normal)), g.name, g.friction); break;
-      case GeometryKind::mesh: break;  // no mesh contact in the cable solver (docs/solver-cable.md §9)
+      case GeometryKind::mesh: {
+        // The file as the collision world loads it (its errors are reported there), placed at `at`.
+        const Result<posture::TriangleMesh> mesh = posture::load_mesh_file(g.resolved_file, g.scale);
+        if (!mesh.ok()) break;
+        std::vector<Vector3d> vertices;
+        vertices.reserve(mesh.value().vertices.size());
+        for (const Vector3d& v : mesh.value().vertices) vertices.push_back(v + ev(g.at));
+        std::shared_ptr<const geometry::TriangleSurface> surface;
+        if (geometry::TriangleSurface::make(std::move(vertices), mesh.value().triangles, surface)) break;
+        add(geometry::Shape::mesh(std::move(surface)), g.name, g.friction);
+        break;
+      }
     }
   }
   return out;

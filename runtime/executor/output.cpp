@@ -6,9 +6,8 @@
 
 namespace marionette::runtime {
 
-// A cable whose centre line runs through a solid it does not touch (a mesh: no mesh contact yet;
-// any solid for a cable with `contact off`) deeper than its own radius (and at least 1 mm) gives
-// wrong shapes and hand forces without a word. Said once per cable, solid and operation, as a frame
+// A cable with `contact off` whose centre line runs through a solid deeper than its own radius (and
+// at least 1 mm) gives shapes and hand forces of a cable passing through it. Said once per cable, solid and operation, as a frame
 // note "warning: ..." (which `run` prints), naming the solid and how deep the centre line is inside it.
 void AssemblyExecutor::Impl::warn_cables_through_solids(const std::vector<cable::CableShape>& shapes, Frame& frame) {
   if (world.size() == 0) return;
@@ -17,6 +16,7 @@ void AssemblyExecutor::Impl::warn_cables_through_solids(const std::vector<cable:
   std::vector<posture::CapsuleDistance> d(world.size());
   for (std::size_t c = 0; c < shapes.size() && c < scene->cables.size(); ++c) {
     const CableSpec& spec = scene->cables[c];
+    if (spec.contact) continue;  // it touches every solid (floor, geometry, meshes)
     double radius = 0.0;
     for (const SegmentSpec& seg : spec.segments)
       if (seg.section) radius = std::max(radius, seg.section->radius());
@@ -26,15 +26,14 @@ void AssemblyExecutor::Impl::warn_cables_through_solids(const std::vector<cable:
       world.distances(posture::LinkCapsule{x[e], x[e + 1], 0.0}, d, q);
       for (std::size_t o = 0; o < d.size(); ++o) {
         if (d[o].beyond_cutoff || d[o].distance > -depth_limit) continue;
-        if (spec.contact && o < scene->geometry.size() && scene->geometry[o].kind != GeometryKind::mesh) continue;
         const std::string key = spec.name + "\n" + world.name(o);
         if (std::find(st.warned_through.begin(), st.warned_through.end(), key) != st.warned_through.end()) continue;
         st.warned_through.push_back(key);
         const double s = 0.5 * (shapes[c].arc_length[e] + shapes[c].arc_length[e + 1]);
-        frame.notes.push_back("warning: cable " + spec.name + " passes through " + world.name(o) +
-                              " (its centre line " + num(-d[o].distance * 1000, 3) + " mm inside at s = " + num(s, 3) +
-                              " m): " + (spec.contact ? "cables do not touch meshes yet" : "its contact is off") +
-                              ", so its shape and forces there are those of a cable passing through");
+        frame.notes.push_back(
+            "warning: cable " + spec.name + " passes through " + world.name(o) + " (its centre line " +
+            num(-d[o].distance * 1000, 3) + " mm inside at s = " + num(s, 3) +
+            " m): its contact is off, so its shape and forces there are those of a cable passing through");
       }
     }
   }

@@ -347,6 +347,16 @@ bool CableSolver::Impl::relaxed_continuation(const SolverState& start, SolveRepo
   return ok;
 }
 
+void CableSolver::Impl::make_start_guess(const SolverState& start, double share) {
+  cur = start;
+  if (share == -3.0) {
+    dropped_free_ends = true;
+    initial_guess(cur);
+    dropped_free_ends = false;
+  } else if (share != -2.0)
+    initial_guess(cur, share);
+}
+
 bool CableSolver::Impl::solve_cold(SolveReport& total) {
   // No previous equilibrium. Starts, in order: the current state (the guess made at creation or
   // reset, possibly perturbed by the caller), then fresh guesses at the target poses with the
@@ -379,14 +389,10 @@ bool CableSolver::Impl::solve_cold(SolveReport& total) {
     fallback_report = total;
     have_fallback = true;
   }
-  for (double share : starts) {
-    cur = start;
-    if (share == -3.0) {
-      dropped_free_ends = true;
-      initial_guess(cur);
-      dropped_free_ends = false;
-    } else if (share != -2.0)
-      initial_guess(cur, share);
+  // One start: its guess, Newton from it (and, if that fails, without gravity and gravity ramped
+  // in). Done (true) when it ends in a stable equilibrium; the first equilibrium is kept anyway.
+  auto run_start = [&](double share) {
+    make_start_guess(start, share);
     const SolverState guess = cur;
     hg0 = 1.0;
     set_homotopy(1.0);
@@ -414,7 +420,7 @@ bool CableSolver::Impl::solve_cold(SolveReport& total) {
     }
     hg0 = 1.0;
     gravity_scale = 1.0;
-    if (!ok) continue;
+    if (!ok) return false;
     // Keep the first equilibrium in any case; look further only if it is unstable.
     SolveReport probe = total;
     probe.status = SolveStatus::Converged;
@@ -425,7 +431,10 @@ bool CableSolver::Impl::solve_cold(SolveReport& total) {
       fallback_report = total;
       have_fallback = true;
     }
-  }
+    return false;
+  };
+  for (double share : starts)
+    if (run_start(share)) return true;
   if (!relaxed_first && relaxed_continuation(start, total)) {
     SolveReport probe = total;
     probe.status = SolveStatus::Converged;

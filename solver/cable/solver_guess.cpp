@@ -243,12 +243,18 @@ void drop_free_end(const ContactSettings& contact, double r, const Vector3d& gdi
     Vector3d p = prev + l * gdir;
     geometry::Proximity pr;
     if (penetrated_shape(contact, p, r, pr) >= 0) {
-      // Along the surface it would fall into, then back onto it.
+      // Along the surface it would fall into, then back onto it: down a steep surface (a wall, round
+      // an edge), else on in the laying direction.
       const Vector3d n = pr.normal;
-      Vector3d t = lay - lay.dot(n) * n;
+      const Vector3d down = gdir - gdir.dot(n) * n;
+      Vector3d t = down.norm() > 0.1 ? down : Vector3d(lay - lay.dot(n) * n);
       t = t.norm() > 1e-6 ? Vector3d(t.normalized()) : any_perpendicular(n);
       p = prev + l * t;
-      if (penetrated_shape(contact, p, r, pr) >= 0) p += (r - pr.distance) * pr.normal;
+      // Out of the shape, keeping the edge's rest length (a few projections round an edge).
+      for (int k = 0; k < 4 && penetrated_shape(contact, p, r, pr) >= 0; ++k) {
+        p += (r - pr.distance) * pr.normal;
+        p = prev + l * (p - prev).normalized();
+      }
     }
     x[i] = p;
   }

@@ -232,6 +232,8 @@ struct CableSolver::Impl {
   /// A free cable end (beyond its outermost clip) that, dropped from that clip along gravity,
   /// reaches a contact shape: the straight guess is far from where it lies.
   bool free_end_lands_on_a_shape() const;
+  /// cur = start, then the cold start's guess `share` (see solve_cold).
+  void make_start_guess(const SolverState& start, double share);
   /// Adaptive continuation of the converged state at lambda = 0 to lambda = 1 (full predictor).
   bool continue_adaptive(SolveReport& total);
   /// A continuation point is accepted (converged, or stalled at round-off with a step < 1e-9).

@@ -1,4 +1,5 @@
-#The environment as queryable geometry(closed - form signed distances) : depends on Eigen only.
-add_library(marionette_geometry STATIC shapes.cpp)
-    target_include_directories(marionette_geometry PUBLIC ${MARIONETTE_SOURCE_ROOT})
-        target_link_libraries(marionette_geometry PUBLIC Eigen3::Eigen)
+# The environment as queryable geometry (closed-form signed distances of planes, boxes, spheres,
+# cylinders, capsules and triangle surfaces): depends on Eigen only.
+add_library(marionette_geometry STATIC shapes.cpp surface.cpp)
+target_include_directories(marionette_geometry PUBLIC ${MARIONETTE_SOURCE_ROOT})
+target_link_libraries(marionette_geometry PUBLIC Eigen3::Eigen)

@@ -109,6 +109,7 @@ const char* shape_kind_name(ShapeKind kind) {
     case ShapeKind::Sphere: return "sphere";
     case ShapeKind::Cylinder: return "cylinder";
     case ShapeKind::Capsule: return "capsule";
+    case ShapeKind::Mesh: return "mesh";
   }
   return "shape";
 }
@@ -163,6 +164,15 @@ Shape Shape::capsule(const Vector3d& from, const Vector3d& to, double radius, do
   return s;
 }
 
+Shape Shape::mesh(std::shared_ptr<const TriangleSurface> surface, double friction) {
+  Shape s;
+  s.kind = ShapeKind::Mesh;
+  if (surface) s.center = surface->bounds().center();
+  s.surface = std::move(surface);
+  s.friction = friction;
+  return s;
+}
+
 std::optional<std::string> validate(const Shape& s) {
   const std::string what = std::string(shape_kind_name(s.kind)) + (s.name.empty() ? "" : " '" + s.name + "'");
   if (!s.center.allFinite() || !s.rotation.allFinite() || !s.half_size.allFinite() || !s.axis.allFinite() ||
@@ -184,6 +194,9 @@ std::optional<std::string> validate(const Shape& s) {
     case ShapeKind::Sphere:
     case ShapeKind::Capsule:
       if (!(s.radius > 0.0)) return what + ": radius must be > 0";
+      break;
+    case ShapeKind::Mesh:
+      if (!s.surface) return what + ": no triangles";
       break;
   }
   return std::nullopt;
@@ -208,6 +221,7 @@ Proximity signed_distance(const Shape& s, const Vector3d& p) {
       const Matrix3d dq = t > 0.0 && t < 1.0 ? Matrix3d(ab * ab.transpose() / l2) : Matrix3d::Zero();
       return around(p, s.from + t * ab, s.radius, dq, l2 > 0.0 ? perpendicular(ab / std::sqrt(l2)) : Vector3d::UnitZ());
     }
+    case ShapeKind::Mesh: return s.surface->distance(p);
   }
   return {};
 }
@@ -220,6 +234,7 @@ double distance_lower_bound(const Shape& s, const Vector3d& p) {
     case ShapeKind::Cylinder:
       return (p - s.center).norm() - std::sqrt(s.radius * s.radius + s.half_length * s.half_length);
     case ShapeKind::Capsule: return (p - s.center).norm() - 0.5 * (s.to - s.from).norm() - s.radius;
+    case ShapeKind::Mesh: return s.surface->lower_bound(p);
   }
   return 0.0;
 }

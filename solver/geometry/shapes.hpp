@@ -12,9 +12,11 @@
 #include <string>
 #include <vector>
 
+#include "solver/geometry/surface.hpp"
+
 namespace marionette::geometry {
 
-enum class ShapeKind { Plane, Box, Sphere, Cylinder, Capsule };
+enum class ShapeKind { Plane, Box, Sphere, Cylinder, Capsule, Mesh };
 const char* shape_kind_name(ShapeKind kind);
 
 /// One rigid shape in world coordinates [m].
@@ -28,7 +30,8 @@ struct Shape {
   double radius = 0.0;                                     ///< sphere, cylinder, capsule
   double half_length = 0.0;                                ///< cylinder: half its length
   Eigen::Vector3d from = Eigen::Vector3d::Zero(), to = Eigen::Vector3d::Zero();  ///< capsule axis ends
-  double friction = 0.0;  ///< Coulomb coefficient of a cable on this shape
+  std::shared_ptr<const TriangleSurface> surface;  ///< mesh: its triangles (shared, immutable)
+  double friction = 0.0;                           ///< Coulomb coefficient of a cable on this shape
   /// The touching cable's coefficient (CableSpec::friction) instead of `friction`: a shape that
   /// declares none takes each cable's.
   bool friction_from_cable = false;
@@ -40,6 +43,7 @@ struct Shape {
   static Shape cylinder(const Eigen::Vector3d& center, const Eigen::Vector3d& axis, double radius, double length,
                         double friction = 0.0);
   static Shape capsule(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double radius, double friction = 0.0);
+  static Shape mesh(std::shared_ptr<const TriangleSurface> surface, double friction = 0.0);
 };
 
 /// A shape's invalid value, named (empty: valid).

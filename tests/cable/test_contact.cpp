@@ -62,6 +62,17 @@ void expect_admissible(const CableSolver& s) {
   }
 }
 
+/// A cold solve that converges to a stable equilibrium in balance (1e-9) with admissible contacts.
+void expect_stable_and_balanced(CableSolver& s) {
+  const SolveReport r = s.solve();
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_TRUE(r.stable);
+  const auto [fb, mb] = balance(s);
+  EXPECT_LT(fb, 1e-9);
+  EXPECT_LT(mb, 1e-9);
+  expect_admissible(s);
+}
+
 EffectiveStiffness bundle() { return make_stiffness(3e4, 0.015, 0.015, 0.01, 0.3); }
 
 /// Free length a = (24 EI h / q)^(1/4) of a beam on a rigid floor lifted at a pinned end by h
@@ -367,13 +378,8 @@ TEST(Contact, AFreeEndFallsOntoTheFloorFromABallClip) {
       make_clip("top", 0, 0.0, ClipType::Ball, pose_with_direction(Vector3d(0, 0, h), Vector3d::UnitX())));
   net.contact.shapes.push_back(Shape::plane(Vector3d::Zero(), Vector3d::UnitZ()));
   CableSolver s = make(net);
-  const SolveReport rep = s.solve();
-  ASSERT_TRUE(rep.ok()) << rep.message;
-  EXPECT_TRUE(rep.stable);
-  const auto [fb, mb] = balance(s);
-  EXPECT_LT(fb, 1e-9);
-  EXPECT_LT(mb, 1e-9);
-  expect_admissible(s);
+  expect_stable_and_balanced(s);
+  if (HasFatalFailure()) return;
   // The lying nodes' height (the penalty's rest under one element's weight) and the reference.
   const CableShape shape = s.shape(0);
   const std::vector<Vector3d>& x = shape.nodes;
@@ -405,4 +411,45 @@ TEST(Contact, AFreeEndFallsOntoTheFloorFromABallClip) {
   }
   EXPECT_NEAR(at, ref.suspended, 0.01);  // 0.700 m against 0.702 m
   EXPECT_NEAR(floor_total, q * L - top.force.z(), 1e-9 * q * L);
+}
+
+TEST(Contact, AClosedMeshHoldsACableAsTheSolidItTriangulates) {
+  // A cable from a ball clip above a block falls onto its top, over its edge and down onto the
+  // floor: once on a box, once on the same block as 12 triangles. The triangle surface's distance
+  // is the box's (GeometrySurface.AClosedBoxMeshIsTheBox), so the equilibria agree to round-off.
+  const Vector3d c(0.3, 0, 0.2), h(0.2, 0.15, 0.2);
+  std::vector<Vector3d> v;
+  for (int i = 0; i < 8; ++i)
+    v.push_back(c + Vector3d((i & 1) ? h.x() : -h.x(), (i & 2) ? h.y() : -h.y(), (i & 4) ? h.z() : -h.z()));
+  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  std::vector<std::array<std::uint32_t, 3>> t;
+  for (const auto& q : quads) {
+    t.push_back({std::uint32_t(q[0]), std::uint32_t(q[1]), std::uint32_t(q[2])});
+    t.push_back({std::uint32_t(q[0]), std::uint32_t(q[2]), std::uint32_t(q[3])});
+  }
+  std::shared_ptr<const marionette::geometry::TriangleSurface> surface;
+  ASSERT_FALSE(marionette::geometry::TriangleSurface::make(v, t, surface).has_value());
+  auto solve_on = [&](const Shape& block) {
+    NetworkSpec net;
+    net.cables.push_back(uniform_cable("lead", 1.5, bundle(), 150));
+    net.cables[0].contact_radius = kRadius;
+    net.clips.push_back(
+        make_clip("top", 0, 0.0, ClipType::Ball, pose_with_direction(Vector3d(0.2, 0, 0.6), Vector3d::UnitX())));
+    net.contact.shapes = {Shape::plane(Vector3d::Zero(), Vector3d::UnitZ()), block};
+    CableSolver s = make(net);
+    expect_stable_and_balanced(s);
+    return s;
+  };
+  const CableSolver on_box = solve_on(Shape::box(c, 2.0 * h));
+  const CableSolver on_mesh = solve_on(Shape::mesh(surface));
+  const std::vector<Vector3d> a = on_box.shape(0).nodes, b = on_mesh.shape(0).nodes;
+  double dx = 0.0;
+  for (size_t i = 0; i < a.size(); ++i) dx = std::max(dx, (a[i] - b[i]).norm());
+  EXPECT_LT(dx, 1e-9);
+  EXPECT_LT((on_box.clip_wrenches()[0].force - on_mesh.clip_wrenches()[0].force).norm(), 1e-9);
+  // It lies on the block's top and on the floor, both carry some of it.
+  double on_block = 0.0, on_floor = 0.0;
+  for (const ContactForce& f : on_mesh.contact_forces()) (f.shape == 1 ? on_block : on_floor) += f.normal_force;
+  EXPECT_GT(on_block, 0.1);
+  EXPECT_GT(on_floor, 0.1);
 }
