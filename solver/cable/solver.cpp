@@ -73,30 +73,8 @@ SolveReport CableSolver::Impl::newton() {
                   fmt(r.residual) + ")";
       return r;
     }
-    // Factorise, shifting the diagonal (Levenberg-Marquardt) until positive definite.
-    double* v = H.valuePtr();
-    double dmean = 0.0;
-    for (int i = 0; i < nf; ++i) dmean += std::abs(diag_orig[i]);
-    dmean = dmean / nf + 1e-300;
-    // Try the plain Newton matrix first (or the damping the last steps asked for), then continue
-    // from a tenth of the last shift that worked.
     double mu = damping;
-    bool ok = false;
-    for (int attempt = 0; attempt < 60; ++attempt) {
-      if (mu > 0.0)
-        for (int i = 0; i < nf; ++i)
-          v[diag_slot[i]] = diag_orig[i] + mu * std::max(std::abs(diag_orig[i]), 1e-8 * dmean);
-      ldlt.factorize(H);
-      if (ldlt.info() == Eigen::Success && (ldlt.vectorD().array() > 0.0).all()) {
-        ok = true;
-        break;
-      }
-      mu = mu == 0.0 ? std::max(1e-10, 0.1 * last_mu) : mu * 10.0;
-      if (mu > 1e12) break;
-    }
-    last_mu = mu;
-    for (int i = 0; i < nf; ++i) v[diag_slot[i]] = diag_orig[i];
-    factor_valid = ok && mu == 0.0;
+    const bool ok = factorize_shifted(mu);
     if (!ok) {
       r.status = SolveStatus::Singular;
       r.message = "the reduced Hessian could not be factorised even with a shift (a free rigid mode?)";
@@ -130,21 +108,7 @@ SolveReport CableSolver::Impl::newton() {
     if (max_rot > 0.5) alpha = std::min(alpha, 0.5 / max_rot);
     if (max_pos > 0.25 * length_scale) alpha = std::min(alpha, 0.25 * length_scale / max_pos);
     const double alpha_full = alpha;
-    const double slope = grad.head(nf).dot(step);
-    const double E0 = energy_value;
-    const double noise = 1e-13 * (std::abs(E0) + gross * length_scale);
-    bool accepted = false;
-    for (int ls = 0; ls < 50; ++ls) {
-      if (apply_step(cur, step, alpha, trial)) {
-        const double Et = evaluate_energy(trial);
-        if (std::isfinite(Et) && Et <= E0 + 1e-4 * alpha * slope + noise) {
-          accepted = true;
-          break;
-        }
-      }
-      alpha *= 0.5;
-    }
-    if (!accepted) {
+    if (!armijo_step(gross, alpha)) {
       if (r.residual <= 1e3 * tol) {
         r.status = SolveStatus::Converged;  // round-off limited
         return r;
@@ -161,6 +125,48 @@ SolveReport CableSolver::Impl::newton() {
       damping = mu;
     std::swap(cur, trial);
   }
+}
+
+bool CableSolver::Impl::factorize_shifted(double& mu) {
+  // Factorise, shifting the diagonal (Levenberg-Marquardt, Marquardt-scaled) until positive
+  // definite: the plain Newton matrix first (or the damping `mu` the last steps asked for), then
+  // from a tenth of the last shift that worked, times 10 per try. `mu`: the shift used.
+  double* v = H.valuePtr();
+  double dmean = 0.0;
+  for (int i = 0; i < nf; ++i) dmean += std::abs(diag_orig[i]);
+  dmean = dmean / nf + 1e-300;
+  bool ok = false;
+  for (int attempt = 0; attempt < 60; ++attempt) {
+    if (mu > 0.0)
+      for (int i = 0; i < nf; ++i) v[diag_slot[i]] = diag_orig[i] + mu * std::max(std::abs(diag_orig[i]), 1e-8 * dmean);
+    ldlt.factorize(H);
+    if (ldlt.info() == Eigen::Success && (ldlt.vectorD().array() > 0.0).all()) {
+      ok = true;
+      break;
+    }
+    mu = mu == 0.0 ? std::max(1e-10, 0.1 * last_mu) : mu * 10.0;
+    if (mu > 1e12) break;
+  }
+  last_mu = mu;
+  for (int i = 0; i < nf; ++i) v[diag_slot[i]] = diag_orig[i];
+  factor_valid = ok && mu == 0.0;
+  return ok;
+}
+
+bool CableSolver::Impl::armijo_step(double gross, double& alpha) {
+  // Backtracking from alpha (halving, up to 50 times) until the energy decreases by the Armijo
+  // fraction of the slope, within the round-off of the energy; the accepted state is in `trial`.
+  const double slope = grad.head(nf).dot(step);
+  const double E0 = energy_value;
+  const double noise = 1e-13 * (std::abs(E0) + gross * length_scale);
+  for (int ls = 0; ls < 50; ++ls) {
+    if (apply_step(cur, step, alpha, trial)) {
+      const double Et = evaluate_energy(trial);
+      if (std::isfinite(Et) && Et <= E0 + 1e-4 * alpha * slope + noise) return true;
+    }
+    alpha *= 0.5;
+  }
+  return false;
 }
 
 void CableSolver::Impl::finish_report(SolveReport& r) {

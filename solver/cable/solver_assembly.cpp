@@ -33,12 +33,27 @@ Vec3Map identity_map(int dof) {
 }  // namespace
 
 std::optional<Error> CableSolver::Impl::build() {
+  build_bodies();
+  const std::vector<int> point_frame = build_frames();
+  pin_free_twist();
+  number_dofs(point_frame);
+  build_state();
+  build_length_maps();
+  update_dependents(cur);
+  update_maps(cur);
+  build_terms();
+  build_pattern();
+  build_workspace();
+  set_scales();
+  trial = cur;
+  return std::nullopt;
+}
+
+void CableSolver::Impl::build_bodies() {
   const NetworkSpec& spec = model.spec();
   const int nclips = static_cast<int>(spec.clips.size());
   const int ngroups = static_cast<int>(spec.groups.size());
   const int nnodes = model.total_nodes();
-  const int nedges = model.total_edges();
-
   // Bodies: one per standalone clip, one per group.
   clip_body.assign(nclips, -1);
   clip_offset.assign(nclips, Vector3d::Zero());
@@ -70,7 +85,11 @@ std::optional<Error> CableSolver::Impl::build() {
 
   node_clip.assign(nnodes, -1);
   for (int c = 0; c < nclips; ++c) node_clip[model.clip_nodes()[c]] = c;
+}
 
+std::vector<int> CableSolver::Impl::build_frames() {
+  const NetworkSpec& spec = model.spec();
+  const int nclips = static_cast<int>(spec.clips.size());
   // Node frames at clips and material joints.
   clip_frame.assign(nclips, -1);
   std::vector<int> point_frame(model.points().size(), -1);
@@ -92,7 +111,13 @@ std::optional<Error> CableSolver::Impl::build() {
     point_frame[p] = static_cast<int>(frames.size());
     frames.push_back(f);
   }
+  return point_frame;
+}
 
+void CableSolver::Impl::pin_free_twist() {
+  const NetworkSpec& spec = model.spec();
+  const int nclips = static_cast<int>(spec.clips.size());
+  const int nedges = model.total_edges();
   // Twist pinning: an isotropic cable without any fixed clip has a zero-energy twist mode.
   edge_k.assign(nedges, 3);
   for (int k = 0; k < static_cast<int>(spec.cables.size()); ++k) {
@@ -103,7 +128,11 @@ std::optional<Error> CableSolver::Impl::build() {
     for (const auto& seg : spec.cables[k].segments) iso = iso && isotropic(seg);
     if (!has_fixed && iso) edge_k[model.cables()[k].first_edge] = 2;
   }
+}
 
+void CableSolver::Impl::number_dofs(const std::vector<int>& point_frame) {
+  const int nnodes = model.total_nodes();
+  const int nedges = model.total_edges();
   // DOF numbering along each cable (keeps the pattern banded before AMD).
   node_dof.assign(nnodes, -1);
   edge_dof.assign(nedges, -1);
@@ -150,7 +179,12 @@ std::optional<Error> CableSolver::Impl::build() {
       b.dof = nf + nc;
       nc += 6;
     }
+}
 
+void CableSolver::Impl::build_state() {
+  const NetworkSpec& spec = model.spec();
+  const int nnodes = model.total_nodes();
+  const int nedges = model.total_edges();
   // Interval lengths and state.
   for (const MeshInterval& iv : model.intervals())
     interval_initial_length.push_back(model.points()[iv.end_point].arc_length -
@@ -168,7 +202,11 @@ std::optional<Error> CableSolver::Impl::build() {
     cur.P[b] = pose.position;
     cur.R[b] = pose.orientation.normalized();
   }
+}
 
+void CableSolver::Impl::build_length_maps() {
+  const int nnodes = model.total_nodes();
+  const int nedges = model.total_edges();
   node_map.resize(nnodes);
   edge_map.resize(nedges);
   frame_map.resize(frames.size());
@@ -186,10 +224,10 @@ std::optional<Error> CableSolver::Impl::build() {
     }
     edge_len_map[e] = lm;
   }
-  update_dependents(cur);
-  update_maps(cur);
-  build_terms();
-  build_pattern();
+}
+
+void CableSolver::Impl::build_workspace() {
+  const int nnodes = model.total_nodes();
   raw_grad_node.assign(nnodes, Vector3d::Zero());
   raw_grad_frame.assign(frames.size(), Vector3d::Zero());
   grad.setZero(nf + nc);
@@ -208,6 +246,9 @@ std::optional<Error> CableSolver::Impl::build() {
   for (const Body& b : bodies)
     if (!b.prescribed)
       for (int j = 3; j < 6; ++j) rotation_dof[b.dof + j] = 1;
+}
+
+void CableSolver::Impl::set_scales() {
   length_scale = 0.0;
   for (const CableMesh& cm : model.cables()) length_scale = std::max(length_scale, cm.length);
   // Round-off level of the gradient: stiffness times machine epsilon, summed over the DOFs.
@@ -223,8 +264,6 @@ std::optional<Error> CableSolver::Impl::build() {
   double xmax = length_scale;
   for (const Vector3d& p : cur.P) xmax = std::max(xmax, p.norm() + length_scale);
   noise_force = 4.0 * 2.2e-16 * cmax * xmax * std::sqrt(static_cast<double>(std::max(nf, 1)));
-  trial = cur;
-  return std::nullopt;
 }
 
 void CableSolver::Impl::update_dependents(SolverState& st) const {
@@ -293,6 +332,107 @@ void CableSolver::Impl::update_maps(const SolverState& st) {
   }
 }
 
+void CableSolver::Impl::append_map_cols(const Vec3Map& m) {
+  for (int e = 0; e < m.count; ++e)
+    for (int j = 0; j < m.k[e]; ++j) term_cols.push_back(m.dof[e] + j);
+}
+
+void CableSolver::Impl::append_length_cols(int edge) {
+  if (edge < 0) return;
+  const LengthMap& lm = edge_len_map[edge];
+  for (int e = 0; e < lm.count; ++e) term_cols.push_back(lm.dof[e]);
+}
+
+void CableSolver::Impl::finish_term(Term& t) {
+  t.ncols = static_cast<int>(term_cols.size()) - t.col_begin;
+  for (int i = 0; i < t.ncols; ++i) t.has_c = t.has_c || term_cols[t.col_begin + i] >= nf;
+  terms.push_back(t);
+}
+
+void CableSolver::Impl::add_stretch_terms(const CableMesh& cm) {
+  for (int i = 0; i < cm.edges; ++i) {
+    const int e = cm.first_edge + i;
+    Term t;
+    t.type = TermType::Stretch;
+    t.a = cm.first_node + i;
+    t.b = t.a + 1;
+    t.edge = e;
+    t.general = node_clip[t.a] >= 0 || node_clip[t.b] >= 0 || edge_k[e] != 3 || edge_len_map[e].count > 0;
+    t.col_begin = static_cast<int>(term_cols.size());
+    append_map_cols(node_map[t.a]);
+    append_map_cols(node_map[t.b]);
+    append_map_cols(edge_map[e]);
+    if (t.general) append_length_cols(e);
+    finish_term(t);
+  }
+}
+
+void CableSolver::Impl::add_bend_terms(const CableMesh& cm, const std::vector<int>& node_point,
+                                       const std::vector<int>& point_frame) {
+  for (int i = 0; i < cm.nodes; ++i) {
+    const int n = cm.first_node + i;
+    const int p = node_point[n];
+    const int e_before = i > 0 ? cm.first_edge + i - 1 : -1;
+    const int e_after = i + 1 < cm.nodes ? cm.first_edge + i : -1;
+    if (p < 0) {
+      // Interior node of an interval: full bending term between the two edges.
+      Term t;
+      t.type = TermType::Bend;
+      t.a = e_before;
+      t.b = e_after;
+      t.len_a = e_before;
+      t.len_b = e_after;
+      t.side_a = t.side_b = model.edge_interval()[e_before];
+      t.general =
+          edge_k[t.a] != 3 || edge_k[t.b] != 3 || edge_len_map[e_before].count > 0 || edge_len_map[e_after].count > 0;
+      t.col_begin = static_cast<int>(term_cols.size());
+      append_map_cols(edge_map[t.a]);
+      append_map_cols(edge_map[t.b]);
+      if (t.general) {
+        append_length_cols(t.len_a);
+        append_length_cols(t.len_b);
+      }
+      finish_term(t);
+      continue;
+    }
+    const int f = point_frame[p];
+    if (f < 0) continue;  // free cable end
+    // A special node: half terms between the edge on each side and the node frame.
+    if (e_before >= 0) add_half_bend(e_before, f, true);
+    if (e_after >= 0) add_half_bend(e_after, f, false);
+  }
+}
+
+void CableSolver::Impl::add_half_bend(int edge, int frame, bool edge_first) {
+  Term t;
+  t.type = TermType::Bend;
+  (edge_first ? t.a : t.b) = edge;
+  (edge_first ? t.b : t.a) = frame;
+  (edge_first ? t.b_frame : t.a_frame) = true;
+  (edge_first ? t.len_a : t.len_b) = edge;
+  (edge_first ? t.side_a : t.side_b) = model.edge_interval()[edge];
+  t.general = true;
+  t.col_begin = static_cast<int>(term_cols.size());
+  append_map_cols(edge_first ? edge_map[edge] : frame_map[frame]);
+  append_map_cols(edge_first ? frame_map[frame] : edge_map[edge]);
+  append_length_cols(edge);
+  finish_term(t);
+}
+
+void CableSolver::Impl::add_body_terms(TermType type, int a, int body, int extra_col) {
+  // A term in a body's rotation (and, for a ring, its roll DOF; for gravity all 6 of the body).
+  Term t;
+  t.type = type;
+  t.a = a;
+  t.b = body;
+  t.general = true;
+  t.col_begin = static_cast<int>(term_cols.size());
+  const int first = type == TermType::BodyGravity ? 0 : 3;
+  for (int j = first; j < 6; ++j) term_cols.push_back(bodies[body].dof + j);
+  if (extra_col >= 0) term_cols.push_back(extra_col);
+  finish_term(t);
+}
+
 void CableSolver::Impl::build_terms() {
   terms.clear();
   term_cols.clear();
@@ -301,136 +441,19 @@ void CableSolver::Impl::build_terms() {
   for (size_t p = 0; p < model.points().size(); ++p) node_point[model.points()[p].node] = static_cast<int>(p);
   std::vector<int> point_frame(model.points().size(), -1);
   for (size_t f = 0; f < frames.size(); ++f) point_frame[node_point[frames[f].node]] = static_cast<int>(f);
-
-  auto append_map = [&](const Vec3Map& m) {
-    for (int e = 0; e < m.count; ++e)
-      for (int j = 0; j < m.k[e]; ++j) term_cols.push_back(m.dof[e] + j);
-  };
-  auto append_len = [&](int edge) {
-    if (edge < 0) return;
-    const LengthMap& lm = edge_len_map[edge];
-    for (int e = 0; e < lm.count; ++e) term_cols.push_back(lm.dof[e]);
-  };
-  auto finish = [&](Term& t) {
-    t.ncols = static_cast<int>(term_cols.size()) - t.col_begin;
-    for (int i = 0; i < t.ncols; ++i) t.has_c = t.has_c || term_cols[t.col_begin + i] >= nf;
-    terms.push_back(t);
-  };
-  auto frame_map_of = [&](int idx, bool is_frame) -> const Vec3Map& {
-    return is_frame ? frame_map[idx] : edge_map[idx];
-  };
-
-  for (size_t k = 0; k < model.cables().size(); ++k) {
-    const CableMesh& cm = model.cables()[k];
-    for (int i = 0; i < cm.edges; ++i) {
-      const int e = cm.first_edge + i;
-      Term t;
-      t.type = TermType::Stretch;
-      t.a = cm.first_node + i;
-      t.b = t.a + 1;
-      t.edge = e;
-      t.general = node_clip[t.a] >= 0 || node_clip[t.b] >= 0 || edge_k[e] != 3 || edge_len_map[e].count > 0;
-      t.col_begin = static_cast<int>(term_cols.size());
-      append_map(node_map[t.a]);
-      append_map(node_map[t.b]);
-      append_map(edge_map[e]);
-      if (t.general) append_len(e);
-      finish(t);
-    }
-    for (int i = 0; i < cm.nodes; ++i) {
-      const int n = cm.first_node + i;
-      const int p = node_point[n];
-      const int e_before = i > 0 ? cm.first_edge + i - 1 : -1;
-      const int e_after = i + 1 < cm.nodes ? cm.first_edge + i : -1;
-      if (p < 0) {
-        // Interior node of an interval: full bending term between the two edges.
-        Term t;
-        t.type = TermType::Bend;
-        t.a = e_before;
-        t.b = e_after;
-        t.len_a = e_before;
-        t.len_b = e_after;
-        t.side_a = t.side_b = model.edge_interval()[e_before];
-        t.general =
-            edge_k[t.a] != 3 || edge_k[t.b] != 3 || edge_len_map[e_before].count > 0 || edge_len_map[e_after].count > 0;
-        t.col_begin = static_cast<int>(term_cols.size());
-        append_map(edge_map[t.a]);
-        append_map(edge_map[t.b]);
-        if (t.general) {
-          append_len(t.len_a);
-          append_len(t.len_b);
-        }
-        finish(t);
-        continue;
-      }
-      const int f = point_frame[p];
-      if (f < 0) continue;  // free cable end
-      if (e_before >= 0) {
-        Term t;
-        t.type = TermType::Bend;
-        t.a = e_before;
-        t.b = f;
-        t.b_frame = true;
-        t.len_a = e_before;
-        t.side_a = model.edge_interval()[e_before];
-        t.general = true;
-        t.col_begin = static_cast<int>(term_cols.size());
-        append_map(frame_map_of(t.a, false));
-        append_map(frame_map_of(t.b, true));
-        append_len(t.len_a);
-        finish(t);
-      }
-      if (e_after >= 0) {
-        Term t;
-        t.type = TermType::Bend;
-        t.a = f;
-        t.a_frame = true;
-        t.b = e_after;
-        t.len_b = e_after;
-        t.side_b = model.edge_interval()[e_after];
-        t.general = true;
-        t.col_begin = static_cast<int>(term_cols.size());
-        append_map(frame_map_of(t.a, true));
-        append_map(frame_map_of(t.b, false));
-        append_len(t.len_b);
-        finish(t);
-      }
-    }
+  for (const CableMesh& cm : model.cables()) {
+    add_stretch_terms(cm);
+    add_bend_terms(cm, node_point, point_frame);
   }
   // Second-order terms of the DOF maps and body gravity (must come after the rod terms).
-  for (size_t c = 0; c < spec.clips.size(); ++c) {
-    Term t;
-    t.type = TermType::ClipNodeRotation;
-    t.a = model.clip_nodes()[c];
-    t.b = clip_body[c];
-    t.general = true;
-    t.col_begin = static_cast<int>(term_cols.size());
-    for (int j = 0; j < 3; ++j) term_cols.push_back(bodies[t.b].dof + 3 + j);
-    finish(t);
-  }
-  for (size_t f = 0; f < frames.size(); ++f) {
-    if (frames[f].kind != FrameKind::Ring) continue;
-    Term t;
-    t.type = TermType::RingCoupling;
-    t.a = static_cast<int>(f);
-    t.b = frames[f].body;
-    t.general = true;
-    t.col_begin = static_cast<int>(term_cols.size());
-    for (int j = 0; j < 3; ++j) term_cols.push_back(bodies[t.b].dof + 3 + j);
-    term_cols.push_back(frames[f].dof);
-    finish(t);
-  }
+  for (size_t c = 0; c < spec.clips.size(); ++c)
+    add_body_terms(TermType::ClipNodeRotation, model.clip_nodes()[c], clip_body[c], -1);
+  for (size_t f = 0; f < frames.size(); ++f)
+    if (frames[f].kind == FrameKind::Ring)
+      add_body_terms(TermType::RingCoupling, static_cast<int>(f), frames[f].body, frames[f].dof);
   build_contact_terms();
-  for (size_t b = 0; b < bodies.size(); ++b) {
-    if (bodies[b].prescribed) continue;
-    Term t;
-    t.type = TermType::BodyGravity;
-    t.b = static_cast<int>(b);
-    t.general = true;
-    t.col_begin = static_cast<int>(term_cols.size());
-    for (int j = 0; j < 6; ++j) term_cols.push_back(bodies[b].dof + j);
-    finish(t);
-  }
+  for (size_t b = 0; b < bodies.size(); ++b)
+    if (!bodies[b].prescribed) add_body_terms(TermType::BodyGravity, -1, static_cast<int>(b), -1);
 }
 
 void CableSolver::Impl::build_contact_terms() {

@@ -204,10 +204,28 @@ struct CableSolver::Impl {
 
   // Construction.
   std::optional<Error> build();
+  // The steps of build(), in order.
+  void build_bodies();              ///< bodies, clip bodies and offsets, node_clip
+  std::vector<int> build_frames();  ///< node frames; returns each point's frame or -1
+  void pin_free_twist();            ///< edge_k: the twist mode of isotropic cables without a fixed clip
+  void number_dofs(
+      const std::vector<int>& point_frame);  ///< free DOFs along each cable, then sliding, free bodies; nf, nc
+  void build_state();                        ///< interval lengths and the initial state
+  void build_length_maps();                  ///< node/edge/frame maps, edge length maps
+  void build_workspace();                    ///< gradient and Hessian blocks, rotation_dof
+  void set_scales();                         ///< length_scale and noise_force
   /// A solver of `spec` (this network with other group freedoms or clip types, the same mesh) in
   /// this one's state: see CableSolver::set_group_free / set_clip_type.
   Result<std::unique_ptr<Impl>> reconfigured(NetworkSpec spec) const;
   void build_terms();
+  // build_terms' parts: the columns of a term (appended to term_cols), the term's end, its kinds.
+  void append_map_cols(const Vec3Map& m);
+  void append_length_cols(int edge);
+  void finish_term(Term& t);
+  void add_stretch_terms(const CableMesh& cm);
+  void add_bend_terms(const CableMesh& cm, const std::vector<int>& node_point, const std::vector<int>& point_frame);
+  void add_half_bend(int edge, int frame, bool edge_first);  ///< bending between an edge and a node frame
+  void add_body_terms(TermType type, int a, int body, int extra_col);
   void build_contact_terms();
   void build_pattern();
   void update_maps(const SolverState& st);
@@ -263,6 +281,10 @@ struct CableSolver::Impl {
 
   // Solving.
   SolveReport newton();
+  /// Factorises H (free block), Levenberg-Marquardt shifted from `mu` until positive definite.
+  bool factorize_shifted(double& mu);
+  /// Armijo backtracking along `step` from alpha; true with the accepted state in `trial`.
+  bool armijo_step(double gross, double& alpha);
   bool cold = false;  ///< solving without a previous equilibrium (larger iteration budget)
   SolveReport solve_with_substeps();
   void finish_report(SolveReport& r);
