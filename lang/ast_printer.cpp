@@ -168,161 +168,181 @@ class Printer {
   }
 
   void stmt(const Stmt& s) {
-    visit(s, overloaded{
-                 [&](const Import& i) {
-                   out += "(import ";
-                   quoted(i.path);
-                   out += ')';
-                 },
-                 [&](const Declaration& d) { declaration(d); },
-                 [&](const Task& t) {
-                   out += "(task " + t.name.name + " ";
-                   block(t.body);
-                   out += ')';
-                 },
-                 [&](const Proc& p) {
-                   out += "(proc " + p.name.name + " (params";
-                   for (const auto& param : p.params) {
-                     out += ' ';
-                     if (param.default_value) {
-                       out += "(" + param.name.name + " ";
-                       expr(*param.default_value);
-                       out += ')';
-                     } else {
-                       out += param.name.name;
-                     }
-                   }
-                   out += ") ";
-                   block(p.body);
-                   out += ')';
-                 },
-                 [&](const Let& l) {
-                   out += "(let " + l.name.name + " ";
-                   if (l.value) {
-                     expr(*l.value);
-                   } else {
-                     out += "<error>";  // its expression failed to parse
-                   }
-                   out += ')';
-                 },
-                 [&](const Assign& a) {
-                   out += "(assign " + a.target.name + " ";
-                   expr(*a.value);
-                   out += ')';
-                 },
-                 [&](const For& f) {
-                   out += "(for " + f.variable.name + " ";
-                   if (f.is_range()) {
-                     out += "(.. ";
-                     expr(*f.source);
-                     out += ' ';
-                     expr(*f.range_end);
-                     opt("step", f.step);
-                     out += ')';
-                   } else {
-                     expr(*f.source);
-                   }
-                   out += ' ';
-                   block(f.body);
-                   out += ')';
-                 },
-                 [&](const If& i) {
-                   out += "(if";
-                   for (const auto& b : i.branches) {
-                     out += " (branch ";
-                     expr(*b.condition);
-                     out += ' ';
-                     block(b.body);
-                     out += ')';
-                   }
-                   if (i.else_block) {
-                     out += " (else ";
-                     block(*i.else_block);
-                     out += ')';
-                   }
-                   out += ')';
-                 },
-                 [&](const Print& p) {
-                   out += "(print";
-                   for (const auto& v : p.values) {
-                     out += ' ';
-                     expr(*v);
-                   }
-                   out += ')';
-                 },
-                 [&](const Expect& e) {
-                   out += e.is_approx() ? "(expect~ " : "(expect ";
-                   expr(*e.value);
-                   if (e.is_approx()) {
-                     out += ' ';
-                     expr(*e.expected);
-                     out += ' ';
-                     expr(*e.tolerance);
-                   }
-                   out += ')';
-                 },
-                 [&](const CallStmt& c) { expr(*c.call); },
-                 [&](const Grasp& g) {
-                   out += "(grasp ";
-                   expr(*g.clip);
-                   out += ' ';
-                   expr(*g.hand);
-                   opt("offset", g.offset);
-                   opt("free-about", g.free_about);
-                   out += ')';
-                 },
-                 [&](const Release& r) {
-                   out += "(release ";
-                   expr(*r.hand);
-                   out += ')';
-                 },
-                 [&](const Move& m) {
-                   out += m.mode == MoveMode::along ? "(move-along " : "(move-to ";
-                   expr(*m.clip);
-                   out += ' ';
-                   expr(*m.target);
-                   if (m.tolerance_from) {
-                     out += " (tolerance ";
-                     expr(*m.tolerance_from);
-                     out += ' ';
-                     expr(*m.tolerance_to);
-                     out += ')';
-                   }
-                   opt("steps", m.steps);
-                   out += ')';
-                 },
-                 [&](const Support& s) {
-                   out += "(support ";
-                   expr(*s.hand);
-                   out += ' ';
-                   expr(*s.surface);
-                   opt("at", s.at);
-                   out += ')';
-                 },
-                 [&](const Snap& s) {
-                   out += "(snap ";
-                   expr(*s.clip);
-                   out += ' ';
-                   expr(*s.fixture);
-                   opt("force", s.force);
-                   opt("over", s.over);
-                   out += ')';
-                 },
-                 [&](const Look& l) {
-                   out += "(look ";
-                   expr(*l.target);
-                   out += ')';
-                 },
-                 [&](const Wait& w) {
-                   out += "(wait ";
-                   expr(*w.duration);
-                   out += ')';
-                 },
-                 [&](const Feedback& f) { out += f.on ? "(feedback on)" : "(feedback off)"; },
-                 [&](const Feet& f) { out += f.mode == FeetMode::fixed ? "(feet fixed)" : "(feet sliding)"; },
-                 [&](const Reset&) { out += "(reset)"; },
-             });
+    visit(s, [&](const auto& n) { node(n); });
   }
+
+  void node(const Import& i) {
+    out += "(import ";
+    quoted(i.path);
+    out += ')';
+  }
+
+  void node(const Declaration& d) { declaration(d); }
+
+  void node(const Task& t) {
+    out += "(task " + t.name.name + " ";
+    block(t.body);
+    out += ')';
+  }
+
+  void node(const Proc& p) {
+    out += "(proc " + p.name.name + " (params";
+    for (const auto& param : p.params) {
+      out += ' ';
+      if (param.default_value) {
+        out += "(" + param.name.name + " ";
+        expr(*param.default_value);
+        out += ')';
+      } else {
+        out += param.name.name;
+      }
+    }
+    out += ") ";
+    block(p.body);
+    out += ')';
+  }
+
+  void node(const Let& l) {
+    out += "(let " + l.name.name + " ";
+    if (l.value) {
+      expr(*l.value);
+    } else {
+      out += "<error>";  // its expression failed to parse
+    }
+    out += ')';
+  }
+
+  void node(const Assign& a) {
+    out += "(assign " + a.target.name + " ";
+    expr(*a.value);
+    out += ')';
+  }
+
+  void node(const For& f) {
+    out += "(for " + f.variable.name + " ";
+    if (f.is_range()) {
+      out += "(.. ";
+      expr(*f.source);
+      out += ' ';
+      expr(*f.range_end);
+      opt("step", f.step);
+      out += ')';
+    } else {
+      expr(*f.source);
+    }
+    out += ' ';
+    block(f.body);
+    out += ')';
+  }
+
+  void node(const If& i) {
+    out += "(if";
+    for (const auto& b : i.branches) {
+      out += " (branch ";
+      expr(*b.condition);
+      out += ' ';
+      block(b.body);
+      out += ')';
+    }
+    if (i.else_block) {
+      out += " (else ";
+      block(*i.else_block);
+      out += ')';
+    }
+    out += ')';
+  }
+
+  void node(const Print& p) {
+    out += "(print";
+    for (const auto& v : p.values) {
+      out += ' ';
+      expr(*v);
+    }
+    out += ')';
+  }
+
+  void node(const Expect& e) {
+    out += e.is_approx() ? "(expect~ " : "(expect ";
+    expr(*e.value);
+    if (e.is_approx()) {
+      out += ' ';
+      expr(*e.expected);
+      out += ' ';
+      expr(*e.tolerance);
+    }
+    out += ')';
+  }
+
+  void node(const CallStmt& c) { expr(*c.call); }
+
+  void node(const Grasp& g) {
+    out += "(grasp ";
+    expr(*g.clip);
+    out += ' ';
+    expr(*g.hand);
+    opt("offset", g.offset);
+    opt("free-about", g.free_about);
+    out += ')';
+  }
+
+  void node(const Release& r) {
+    out += "(release ";
+    expr(*r.hand);
+    out += ')';
+  }
+
+  void node(const Move& m) {
+    out += m.mode == MoveMode::along ? "(move-along " : "(move-to ";
+    expr(*m.clip);
+    out += ' ';
+    expr(*m.target);
+    if (m.tolerance_from) {
+      out += " (tolerance ";
+      expr(*m.tolerance_from);
+      out += ' ';
+      expr(*m.tolerance_to);
+      out += ')';
+    }
+    opt("steps", m.steps);
+    out += ')';
+  }
+
+  void node(const Support& s) {
+    out += "(support ";
+    expr(*s.hand);
+    out += ' ';
+    expr(*s.surface);
+    opt("at", s.at);
+    out += ')';
+  }
+
+  void node(const Snap& s) {
+    out += "(snap ";
+    expr(*s.clip);
+    out += ' ';
+    expr(*s.fixture);
+    opt("force", s.force);
+    opt("over", s.over);
+    out += ')';
+  }
+
+  void node(const Look& l) {
+    out += "(look ";
+    expr(*l.target);
+    out += ')';
+  }
+
+  void node(const Wait& w) {
+    out += "(wait ";
+    expr(*w.duration);
+    out += ')';
+  }
+
+  void node(const Feedback& f) { out += f.on ? "(feedback on)" : "(feedback off)"; }
+
+  void node(const Feet& f) { out += f.mode == FeetMode::fixed ? "(feet fixed)" : "(feet sliding)"; }
+
+  void node(const Reset&) { out += "(reset)"; }
 };
 
 }  // namespace

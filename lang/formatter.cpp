@@ -569,213 +569,232 @@ class Formatter {
   void statement(const Stmt& s) {
     begin_item(s.range.begin);
     const std::uint32_t b = s.range.begin;
-    visit(s, overloaded{
-                 [&](const Import& i) {
-                   put("import", b);
-                   space();
-                   put(escape_string(i.path), i.path_range.begin);
-                 },
-                 [&](const Declaration& d) { declaration(d); },
-                 [&](const Task& t) {
-                   put("task", b);
-                   space();
-                   put(t.name.name, t.name.range.begin);
-                   block(t.body);
-                 },
-                 [&](const Proc& p) {
-                   put("proc", b);
-                   space();
-                   put(p.name.name, p.name.range.begin);
-                   const std::uint32_t open = find_after(p.name.range.end, '(', p.name.range.end);
-                   const std::uint32_t after = p.params.empty() ? open + 1 : p.params.back().range.end;
-                   const std::uint32_t close = find_after(after, ')', after);
-                   open_bracket("(", open, p.params.empty() ? close : p.params[0].range.begin);
-                   for (std::size_t i = 0; i < p.params.size(); ++i) {
-                     if (i > 0) comma_between(p.params[i - 1].range.end, p.params[i].range.begin);
-                     const Param& param = p.params[i];
-                     put(param.name.name, param.name.range.begin);
-                     if (param.default_value) {
-                       put(":", param.name.range.end);
-                       space();
-                       expr(*param.default_value);
-                     }
-                   }
-                   if (p.params.empty()) {
-                     put(")", close);
-                   } else {
-                     close_bracket(")", after, close, true);
-                   }
-                   block(p.body);
-                 },
-                 [&](const Let& l) {
-                   put("let", b);
-                   space();
-                   put(l.name.name, l.name.range.begin);
-                   word("=", l.name.range.end);
-                   expr(*l.value);
-                 },
-                 [&](const Assign& a) {
-                   put(a.target.name, a.target.range.begin);
-                   word("=", a.target.range.end);
-                   expr(*a.value);
-                 },
-                 [&](const For& f) {
-                   put("for", b);
-                   space();
-                   put(f.variable.name, f.variable.range.begin);
-                   word("in", f.variable.range.end);
-                   expr(*f.source);
-                   if (f.range_end) {
-                     word("..", f.source->range.end);
-                     expr(*f.range_end);
-                     if (f.step) {
-                       word("step", f.range_end->range.end);
-                       expr(*f.step);
-                     }
-                   }
-                   block(f.body);
-                 },
-                 [&](const If& i) {
-                   for (std::size_t k = 0; k < i.branches.size(); ++k) {
-                     const IfBranch& br = i.branches[k];
-                     if (k == 0) {
-                       put("if", b);
-                     } else {
-                       space();
-                       put("else", br.range.begin);
-                       space();
-                       put("if", br.range.begin);
-                     }
-                     space();
-                     expr(*br.condition);
-                     block(br.body);
-                   }
-                   if (i.else_block) {
-                     space();
-                     put("else", i.branches.back().range.end);
-                     block(*i.else_block);
-                   }
-                 },
-                 [&](const Print& p) {
-                   put("print", b);
-                   space();
-                   separated(p.values);
-                 },
-                 [&](const Expect& e) {
-                   put("expect", b);
-                   space();
-                   expr(*e.value);
-                   if (e.is_approx()) {
-                     word("~=", e.approx_range.begin);
-                     expr(*e.expected);
-                     word("within", e.expected->range.end);
-                     expr(*e.tolerance);
-                   }
-                 },
-                 [&](const CallStmt& c) { expr(*c.call); },
-                 [&](const Grasp& g) {
-                   put("grasp", b);
-                   space();
-                   expr(*g.clip);
-                   word("with", g.clip->range.end);
-                   expr(*g.hand);
-                   // Options in source order.
-                   const Expr* first = g.offset.get();
-                   const Expr* second = g.free_about.get();
-                   if (first && second && second->range.begin < first->range.begin) std::swap(first, second);
-                   for (const Expr* o : {first, second}) {
-                     if (!o) continue;
-                     if (o == g.offset.get()) {
-                       word("offset", o->range.begin);
-                     } else {
-                       word("free about", o->range.begin);
-                     }
-                     expr(*o);
-                   }
-                 },
-                 [&](const Release& r) {
-                   put("release", b);
-                   space();
-                   expr(*r.hand);
-                 },
-                 [&](const Move& m) {
-                   put("move", b);
-                   space();
-                   expr(*m.clip);
-                   word(m.mode == MoveMode::along ? "along" : "to", m.clip->range.end);
-                   expr(*m.target);
-                   const bool steps_first =
-                       m.steps && m.tolerance_from && m.steps->range.begin < m.tolerance_from->range.begin;
-                   auto tolerance = [&] {
-                     if (!m.tolerance_from) return;
-                     word("tolerance", m.tolerance_from->range.begin);
-                     expr(*m.tolerance_from);
-                     word("->", m.tolerance_from->range.end);
-                     expr(*m.tolerance_to);
-                   };
-                   auto steps = [&] {
-                     if (!m.steps) return;
-                     word("steps", m.steps->range.begin);
-                     expr(*m.steps);
-                   };
-                   if (steps_first) {
-                     steps();
-                     tolerance();
-                   } else {
-                     tolerance();
-                     steps();
-                   }
-                 },
-                 [&](const Support& s) {
-                   put("support", b);
-                   space();
-                   expr(*s.hand);
-                   word("on", s.hand->range.end);
-                   expr(*s.surface);
-                   if (s.at) {
-                     word("at", s.surface->range.end);
-                     expr(*s.at);
-                   }
-                 },
-                 [&](const Snap& s) {
-                   put("snap", b);
-                   space();
-                   expr(*s.clip);
-                   word("into", s.clip->range.end);
-                   expr(*s.fixture);
-                   word("force", s.fixture->range.end);
-                   expr(*s.force);
-                   if (s.over) {
-                     word("over", s.force->range.end);
-                     expr(*s.over);
-                   }
-                 },
-                 [&](const Look& l) {
-                   put("look", b);
-                   word("at", b);
-                   expr(*l.target);
-                 },
-                 [&](const Wait& w) {
-                   put("wait", b);
-                   space();
-                   expr(*w.duration);
-                 },
-                 [&](const Feedback& f) {
-                   put("feedback", b);
-                   space();
-                   put(f.on ? "on" : "off", f.word_range.begin);
-                 },
-                 [&](const Feet& f) {
-                   put("feet", b);
-                   space();
-                   put(f.mode == FeetMode::fixed ? "fixed" : "sliding", f.word_range.begin);
-                 },
-                 [&](const Reset&) { put("reset", b); },
-             });
+    visit(s, [&](const auto& node) { print(node, b); });
     finishing_ = s.as<Declaration>();
     finish_item(s.range.end);
     finishing_ = nullptr;
   }
+
+  void print(const Import& i, std::uint32_t b) {
+    put("import", b);
+    space();
+    put(escape_string(i.path), i.path_range.begin);
+  }
+
+  void print(const Declaration& d, std::uint32_t) { declaration(d); }
+
+  void print(const Task& t, std::uint32_t b) {
+    put("task", b);
+    space();
+    put(t.name.name, t.name.range.begin);
+    block(t.body);
+  }
+
+  void print(const Proc& p, std::uint32_t b) {
+    put("proc", b);
+    space();
+    put(p.name.name, p.name.range.begin);
+    const std::uint32_t open = find_after(p.name.range.end, '(', p.name.range.end);
+    const std::uint32_t after = p.params.empty() ? open + 1 : p.params.back().range.end;
+    const std::uint32_t close = find_after(after, ')', after);
+    open_bracket("(", open, p.params.empty() ? close : p.params[0].range.begin);
+    for (std::size_t i = 0; i < p.params.size(); ++i) {
+      if (i > 0) comma_between(p.params[i - 1].range.end, p.params[i].range.begin);
+      const Param& param = p.params[i];
+      put(param.name.name, param.name.range.begin);
+      if (param.default_value) {
+        put(":", param.name.range.end);
+        space();
+        expr(*param.default_value);
+      }
+    }
+    if (p.params.empty()) {
+      put(")", close);
+    } else {
+      close_bracket(")", after, close, true);
+    }
+    block(p.body);
+  }
+
+  void print(const Let& l, std::uint32_t b) {
+    put("let", b);
+    space();
+    put(l.name.name, l.name.range.begin);
+    word("=", l.name.range.end);
+    expr(*l.value);
+  }
+
+  void print(const Assign& a, std::uint32_t) {
+    put(a.target.name, a.target.range.begin);
+    word("=", a.target.range.end);
+    expr(*a.value);
+  }
+
+  void print(const For& f, std::uint32_t b) {
+    put("for", b);
+    space();
+    put(f.variable.name, f.variable.range.begin);
+    word("in", f.variable.range.end);
+    expr(*f.source);
+    if (f.range_end) {
+      word("..", f.source->range.end);
+      expr(*f.range_end);
+      if (f.step) {
+        word("step", f.range_end->range.end);
+        expr(*f.step);
+      }
+    }
+    block(f.body);
+  }
+
+  void print(const If& i, std::uint32_t b) {
+    for (std::size_t k = 0; k < i.branches.size(); ++k) {
+      const IfBranch& br = i.branches[k];
+      if (k == 0) {
+        put("if", b);
+      } else {
+        space();
+        put("else", br.range.begin);
+        space();
+        put("if", br.range.begin);
+      }
+      space();
+      expr(*br.condition);
+      block(br.body);
+    }
+    if (i.else_block) {
+      space();
+      put("else", i.branches.back().range.end);
+      block(*i.else_block);
+    }
+  }
+
+  void print(const Print& p, std::uint32_t b) {
+    put("print", b);
+    space();
+    separated(p.values);
+  }
+
+  void print(const Expect& e, std::uint32_t b) {
+    put("expect", b);
+    space();
+    expr(*e.value);
+    if (e.is_approx()) {
+      word("~=", e.approx_range.begin);
+      expr(*e.expected);
+      word("within", e.expected->range.end);
+      expr(*e.tolerance);
+    }
+  }
+
+  void print(const CallStmt& c, std::uint32_t) { expr(*c.call); }
+
+  void print(const Grasp& g, std::uint32_t b) {
+    put("grasp", b);
+    space();
+    expr(*g.clip);
+    word("with", g.clip->range.end);
+    expr(*g.hand);
+    // Options in source order.
+    const Expr* first = g.offset.get();
+    const Expr* second = g.free_about.get();
+    if (first && second && second->range.begin < first->range.begin) std::swap(first, second);
+    for (const Expr* o : {first, second}) {
+      if (!o) continue;
+      if (o == g.offset.get()) {
+        word("offset", o->range.begin);
+      } else {
+        word("free about", o->range.begin);
+      }
+      expr(*o);
+    }
+  }
+
+  void print(const Release& r, std::uint32_t b) {
+    put("release", b);
+    space();
+    expr(*r.hand);
+  }
+
+  void print(const Move& m, std::uint32_t b) {
+    put("move", b);
+    space();
+    expr(*m.clip);
+    word(m.mode == MoveMode::along ? "along" : "to", m.clip->range.end);
+    expr(*m.target);
+    const bool steps_first = m.steps && m.tolerance_from && m.steps->range.begin < m.tolerance_from->range.begin;
+    auto tolerance = [&] {
+      if (!m.tolerance_from) return;
+      word("tolerance", m.tolerance_from->range.begin);
+      expr(*m.tolerance_from);
+      word("->", m.tolerance_from->range.end);
+      expr(*m.tolerance_to);
+    };
+    auto steps = [&] {
+      if (!m.steps) return;
+      word("steps", m.steps->range.begin);
+      expr(*m.steps);
+    };
+    if (steps_first) {
+      steps();
+      tolerance();
+    } else {
+      tolerance();
+      steps();
+    }
+  }
+
+  void print(const Support& s, std::uint32_t b) {
+    put("support", b);
+    space();
+    expr(*s.hand);
+    word("on", s.hand->range.end);
+    expr(*s.surface);
+    if (s.at) {
+      word("at", s.surface->range.end);
+      expr(*s.at);
+    }
+  }
+
+  void print(const Snap& s, std::uint32_t b) {
+    put("snap", b);
+    space();
+    expr(*s.clip);
+    word("into", s.clip->range.end);
+    expr(*s.fixture);
+    word("force", s.fixture->range.end);
+    expr(*s.force);
+    if (s.over) {
+      word("over", s.force->range.end);
+      expr(*s.over);
+    }
+  }
+
+  void print(const Look& l, std::uint32_t b) {
+    put("look", b);
+    word("at", b);
+    expr(*l.target);
+  }
+
+  void print(const Wait& w, std::uint32_t b) {
+    put("wait", b);
+    space();
+    expr(*w.duration);
+  }
+
+  void print(const Feedback& f, std::uint32_t b) {
+    put("feedback", b);
+    space();
+    put(f.on ? "on" : "off", f.word_range.begin);
+  }
+
+  void print(const Feet& f, std::uint32_t b) {
+    put("feet", b);
+    space();
+    put(f.mode == FeetMode::fixed ? "fixed" : "sliding", f.word_range.begin);
+  }
+
+  void print(const Reset&, std::uint32_t b) { put("reset", b); }
 
   const Script& script_;
   // Column widths of declarations aligned with their neighbours (see plan_alignment).

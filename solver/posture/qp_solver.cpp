@@ -352,10 +352,9 @@ void DenseQpSolver::collect_multipliers() {
   }
 }
 
-QpStatus DenseQpSolver::solve(const Eigen::MatrixXd& H, const Eigen::VectorXd& g, const Eigen::MatrixXd& A_eq,
-                              const Eigen::VectorXd& b_eq, const Eigen::MatrixXd& A_in, const Eigen::VectorXd& b_in,
-                              const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, Eigen::VectorXd& x) {
-  n_ = static_cast<int>(H.rows());
+void DenseQpSolver::bind(const Eigen::MatrixXd& A_eq, const Eigen::VectorXd& b_eq, const Eigen::MatrixXd& A_in,
+                         const Eigen::VectorXd& b_in, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, int n) {
+  n_ = n;
   n_eq_ = static_cast<int>(A_eq.rows());
   n_in_ = static_cast<int>(A_in.rows());
   A_eq_ = &A_eq;
@@ -364,8 +363,142 @@ QpStatus DenseQpSolver::solve(const Eigen::MatrixXd& H, const Eigen::VectorXd& g
   b_in_ = &b_in;
   lo_ = &lo;
   hi_ = &hi;
+}
+
+void DenseQpSolver::reset_workspace() {
   const int n = n_;
   const int total = n_eq_ + n_in_ + 2 * n;
+  d_.resize(n);
+  z_.resize(n);
+  r_.resize(n);
+  np_.resize(n);
+  u_.setZero(n + 1);
+  active_.assign(static_cast<std::size_t>(n) + 1, -1);
+  is_active_.assign(static_cast<std::size_t>(total), 0);
+  excluded_.assign(static_cast<std::size_t>(total), 0);
+  iq_ = 0;
+  r_norm_ = 1.0;
+  factors_ready_ = false;
+}
+
+void DenseQpSolver::step_directions(int k) {
+  const int n = n_;
+  normal(k, np_);
+  d_.noalias() = J_.transpose() * np_;
+  z_.noalias() = J_.rightCols(n - iq_) * d_.tail(n - iq_);
+  if (iq_ > 0) r_.head(iq_) = R_.topLeftCorner(iq_, iq_).triangularView<Eigen::Upper>().solve(d_.head(iq_));
+}
+
+bool DenseQpSolver::add_equalities_one_at_a_time(const Eigen::VectorXd& g, Eigen::VectorXd& x) {
+  const int n = n_;
+  // J = L^{-T}: then Jᵀ H J = I.
+  R_.setZero(n, n);
+  J_.setIdentity(n, n);
+  llt_.matrixU().solveInPlace(J_);
+  factors_ready_ = true;
+  x = -llt_.solve(g);
+  // Equalities first, one at a time: full steps.
+  for (int i = 0; i < n_eq_; ++i) {
+    step_directions(i);
+    double t2 = 0.0;
+    const double zn = z_.dot(np_);
+    if (z_.squaredNorm() > kEps) t2 = -slack(i, x) / zn;
+    x += t2 * z_;
+    u_[iq_] = t2;
+    if (iq_ > 0) u_.head(iq_) -= t2 * r_.head(iq_);
+    active_[static_cast<std::size_t>(iq_)] = i;
+    is_active_[static_cast<std::size_t>(i)] = 1;
+    if (!add_constraint(d_)) return false;
+  }
+  return true;
+}
+
+int DenseQpSolver::most_violated(const Eigen::VectorXd& x) {
+  const int total = n_eq_ + n_in_ + 2 * n_;
+  const Eigen::VectorXd& lo = *lo_;
+  const Eigen::VectorXd& hi = *hi_;
+  int ip = -1;
+  double worst = -kViolation;
+  // Inequality slacks in one matrix-vector product, bounds directly.
+  slack_in_.noalias() = *A_in_ * x;
+  slack_in_ -= *b_in_;
+  for (int k = n_eq_; k < total; ++k) {
+    if (is_active_[static_cast<std::size_t>(k)] || excluded_[static_cast<std::size_t>(k)]) continue;
+    double s;
+    if (k < n_eq_ + n_in_) {
+      s = slack_in_[k - n_eq_];
+    } else {
+      const int b = k - n_eq_ - n_in_;
+      s = (b % 2 == 0) ? x[b / 2] - lo[b / 2] : hi[b / 2] - x[b / 2];
+    }
+    if (s < worst) {
+      worst = s;
+      ip = k;
+    }
+  }
+  return ip;
+}
+
+QpStatus DenseQpSolver::add_violated(int ip, Eigen::VectorXd& x) {
+  const int n = n_;
+  u_[iq_] = 0.0;
+  bool added = false;
+  while (!added) {
+    if (++iterations_ > max_iterations) return QpStatus::iteration_limit;
+    step_directions(ip);
+    double t1 = kInf;
+    int l = -1;
+    for (int pos = n_eq_; pos < iq_; ++pos) {
+      if (r_[pos] > kEps) {
+        const double ratio = u_[pos] / r_[pos];
+        if (ratio < t1) {
+          t1 = ratio;
+          l = pos;
+        }
+      }
+    }
+    const double zz = z_.squaredNorm();
+    const double t2 = zz > kEps ? -slack(ip, x) / z_.dot(np_) : kInf;
+    const double t = std::min(t1, t2);
+    if (!std::isfinite(t)) return QpStatus::infeasible;
+    if (!std::isfinite(t2)) {
+      // Step in the dual space only.
+      if (iq_ > 0) u_.head(iq_) -= t * r_.head(iq_);
+      u_[iq_] += t;
+      delete_constraint(l);
+      continue;
+    }
+    x += t * z_;
+    if (iq_ > 0) u_.head(iq_) -= t * r_.head(iq_);
+    u_[iq_] += t;
+    if (t == t2) {
+      active_[static_cast<std::size_t>(iq_)] = ip;
+      is_active_[static_cast<std::size_t>(ip)] = 1;
+      const bool full = iq_ >= n;
+      if (!add_constraint(d_)) {
+        // Numerically dependent on the active set: drop it and never pick it again.
+        if (!full) {
+          --iq_;
+          R_.col(iq_).setZero();
+        }
+        active_[static_cast<std::size_t>(iq_)] = -1;
+        u_[iq_] = 0.0;
+        is_active_[static_cast<std::size_t>(ip)] = 0;
+        excluded_[static_cast<std::size_t>(ip)] = 1;
+      }
+      added = true;
+    } else {
+      delete_constraint(l);
+    }
+  }
+  return QpStatus::optimal;
+}
+
+QpStatus DenseQpSolver::solve(const Eigen::MatrixXd& H, const Eigen::VectorXd& g, const Eigen::MatrixXd& A_eq,
+                              const Eigen::VectorXd& b_eq, const Eigen::MatrixXd& A_in, const Eigen::VectorXd& b_in,
+                              const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, Eigen::VectorXd& x) {
+  bind(A_eq, b_eq, A_in, b_in, lo, hi, static_cast<int>(H.rows()));
+  const int n = n_;
   iterations_ = 0;
   solved_on_guess_ = false;
   const bool have_guess =
@@ -394,24 +527,7 @@ QpStatus DenseQpSolver::solve(const Eigen::MatrixXd& H, const Eigen::VectorXd& g
     llt_.compute(H);
     if (llt_.info() != Eigen::Success) return QpStatus::not_positive_definite;
   }
-  d_.resize(n);
-  z_.resize(n);
-  r_.resize(n);
-  np_.resize(n);
-  u_.setZero(n + 1);
-  active_.assign(static_cast<std::size_t>(n) + 1, -1);
-  is_active_.assign(static_cast<std::size_t>(total), 0);
-  excluded_.assign(static_cast<std::size_t>(total), 0);
-  iq_ = 0;
-  r_norm_ = 1.0;
-  factors_ready_ = false;
-
-  const auto step_directions = [&](int k) {
-    normal(k, np_);
-    d_.noalias() = J_.transpose() * np_;
-    z_.noalias() = J_.rightCols(n - iq_) * d_.tail(n - iq_);
-    if (iq_ > 0) r_.head(iq_) = R_.topLeftCorner(iq_, iq_).triangularView<Eigen::Upper>().solve(d_.head(iq_));
-  };
+  reset_workspace();
 
   if (block_equalities && n_eq_ == 0) {
     x = -llt_.solve(g);  // J = L⁻ᵀ formed only if an inequality or bound must be added
@@ -429,102 +545,17 @@ QpStatus DenseQpSolver::solve(const Eigen::MatrixXd& H, const Eigen::VectorXd& g
       remember_active_set();
       return QpStatus::optimal;
     }
-  } else {
-    // J = L^{-T}: then Jᵀ H J = I.
-    R_.setZero(n, n);
-    J_.setIdentity(n, n);
-    llt_.matrixU().solveInPlace(J_);
-    factors_ready_ = true;
-    x = -llt_.solve(g);
-    // Equalities first, one at a time: full steps.
-    for (int i = 0; i < n_eq_; ++i) {
-      step_directions(i);
-      double t2 = 0.0;
-      const double zn = z_.dot(np_);
-      if (z_.squaredNorm() > kEps) t2 = -slack(i, x) / zn;
-      x += t2 * z_;
-      u_[iq_] = t2;
-      if (iq_ > 0) u_.head(iq_) -= t2 * r_.head(iq_);
-      active_[static_cast<std::size_t>(iq_)] = i;
-      is_active_[static_cast<std::size_t>(i)] = 1;
-      if (!add_constraint(d_)) return QpStatus::dependent_equalities;
-    }
+  } else if (!add_equalities_one_at_a_time(g, x)) {
+    return QpStatus::dependent_equalities;
   }
 
   while (true) {
     if (++iterations_ > max_iterations) return QpStatus::iteration_limit;
-    // Most violated inactive inequality / bound.
-    int ip = -1;
-    double worst = -kViolation;
-    // Inequality slacks in one matrix-vector product, bounds directly.
-    slack_in_.noalias() = A_in * x;
-    slack_in_ -= b_in;
-    for (int k = n_eq_; k < total; ++k) {
-      if (is_active_[static_cast<std::size_t>(k)] || excluded_[static_cast<std::size_t>(k)]) continue;
-      double s;
-      if (k < n_eq_ + n_in_) {
-        s = slack_in_[k - n_eq_];
-      } else {
-        const int b = k - n_eq_ - n_in_;
-        s = (b % 2 == 0) ? x[b / 2] - lo[b / 2] : hi[b / 2] - x[b / 2];
-      }
-      if (s < worst) {
-        worst = s;
-        ip = k;
-      }
-    }
+    const int ip = most_violated(x);
     if (ip < 0) break;
     if (!factors_ready_) form_factors();
-    u_[iq_] = 0.0;
-    bool added = false;
-    while (!added) {
-      if (++iterations_ > max_iterations) return QpStatus::iteration_limit;
-      step_directions(ip);
-      double t1 = kInf;
-      int l = -1;
-      for (int pos = n_eq_; pos < iq_; ++pos) {
-        if (r_[pos] > kEps) {
-          const double ratio = u_[pos] / r_[pos];
-          if (ratio < t1) {
-            t1 = ratio;
-            l = pos;
-          }
-        }
-      }
-      const double zz = z_.squaredNorm();
-      const double t2 = zz > kEps ? -slack(ip, x) / z_.dot(np_) : kInf;
-      const double t = std::min(t1, t2);
-      if (!std::isfinite(t)) return QpStatus::infeasible;
-      if (!std::isfinite(t2)) {
-        // Step in the dual space only.
-        if (iq_ > 0) u_.head(iq_) -= t * r_.head(iq_);
-        u_[iq_] += t;
-        delete_constraint(l);
-        continue;
-      }
-      x += t * z_;
-      if (iq_ > 0) u_.head(iq_) -= t * r_.head(iq_);
-      u_[iq_] += t;
-      if (t == t2) {
-        active_[static_cast<std::size_t>(iq_)] = ip;
-        is_active_[static_cast<std::size_t>(ip)] = 1;
-        const bool full = iq_ >= n;
-        if (!add_constraint(d_)) {
-          // Numerically dependent on the active set: drop it and never pick it again.
-          if (!full) {
-            --iq_;
-            R_.col(iq_).setZero();
-          }
-          active_[static_cast<std::size_t>(iq_)] = -1;
-          u_[iq_] = 0.0;
-          is_active_[static_cast<std::size_t>(ip)] = 0;
-          excluded_[static_cast<std::size_t>(ip)] = 1;
-        }
-        added = true;
-      } else {
-        delete_constraint(l);
-      }
-    }
+    const QpStatus status = add_violated(ip, x);
+    if (status != QpStatus::optimal) return status;
   }
 
   collect_multipliers();

@@ -86,6 +86,17 @@ class DenseQpSolver {
   bool solve_equalities(const Eigen::VectorXd& g, Eigen::VectorXd& x, bool reuse);
   // J = L⁻ᵀ Q and R from the block equality phase, for the inequality phase.
   void form_factors();
+  // solve()'s phases: the problem's pointers and sizes; the active-set workspace emptied; the step
+  // directions d, z, r of constraint k; the equalities added one at a time (block_equalities =
+  // false; false when they are dependent); the most violated inactive inequality or bound at x
+  // (-1: none); that row added to the active set (optimal: added; else the status to return).
+  void bind(const Eigen::MatrixXd& A_eq, const Eigen::VectorXd& b_eq, const Eigen::MatrixXd& A_in,
+            const Eigen::VectorXd& b_in, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, int n);
+  void reset_workspace();
+  void step_directions(int k);
+  bool add_equalities_one_at_a_time(const Eigen::VectorXd& g, Eigen::VectorXd& x);
+  int most_violated(const Eigen::VectorXd& x);
+  QpStatus add_violated(int ip, Eigen::VectorXd& x);
 
   const Eigen::MatrixXd* A_eq_ = nullptr;
   const Eigen::VectorXd* b_eq_ = nullptr;
