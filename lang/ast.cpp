@@ -1,6 +1,7 @@
 #include "lang/ast.hpp"
 
 #include <array>
+#include <type_traits>
 
 namespace marionette::lang::ast {
 
@@ -61,6 +62,11 @@ const char* stmt_kind_name(StmtKind kind) {
     case StmtKind::reset: return "reset";
   }
   return "statement";
+}
+
+bool is_instruction(const Stmt& statement) {
+  return visit(statement,
+               [](const auto& node) { return std::is_base_of_v<Instruction, std::decay_t<decltype(node)>>; });
 }
 
 namespace {

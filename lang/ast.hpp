@@ -419,27 +419,39 @@ struct CallStmt final : Stmt {
   explicit CallStmt(SourceRange r) : Stmt(static_kind, r) {}
 };
 
+// An instruction: a statement that runs as an operation (runtime/sequencer.cpp), allowed only inside a
+// task or proc. Each instruction's node derives from Instruction and lists what it is made of, for
+// the AST dump (lang/ast_printer.cpp), in `void parts(auto& p) const`:
+// p.operand(e) an operand, p.option(label, e) and p.option(label, a, b) an option dumped as
+// "(label e)" / "(label a b)" when written, p.word(w) a word, p.name(n) the dump's head instead of the
+// statement's name. The dump is "(name part part ...)".
+struct Instruction : Stmt {
+  using Stmt::Stmt;
+};
+
 // `grasp CLIP with HAND [offset VECTOR] [free about DIRECTION]`
-struct Grasp final : Stmt {
+struct Grasp final : Instruction {
   static constexpr StmtKind static_kind = StmtKind::grasp;
   ExprPtr clip;
   ExprPtr hand;
   ExprPtr offset;      // null when absent
   ExprPtr free_about;  // null when absent; AxisLiteral or expression
-  explicit Grasp(SourceRange r) : Stmt(static_kind, r) {}
+  explicit Grasp(SourceRange r) : Instruction(static_kind, r) {}
+  void parts(auto& p) const { p.operand(clip).operand(hand).option("offset", offset).option("free-about", free_about); }
 };
 
 // `release HAND`
-struct Release final : Stmt {
+struct Release final : Instruction {
   static constexpr StmtKind static_kind = StmtKind::release;
   ExprPtr hand;
-  explicit Release(SourceRange r) : Stmt(static_kind, r) {}
+  explicit Release(SourceRange r) : Instruction(static_kind, r) {}
+  void parts(auto& p) const { p.operand(hand); }
 };
 
 enum class MoveMode { along, to };
 
 // `move CLIP along PATH | to TARGET [tolerance FROM -> TO] [steps N]`
-struct Move final : Stmt {
+struct Move final : Instruction {
   static constexpr StmtKind static_kind = StmtKind::move;
   ExprPtr clip;
   MoveMode mode = MoveMode::along;
@@ -447,64 +459,78 @@ struct Move final : Stmt {
   ExprPtr tolerance_from;  // null when no `tolerance` (then tolerance_to is null too)
   ExprPtr tolerance_to;
   ExprPtr steps;  // null when absent
-  explicit Move(SourceRange r) : Stmt(static_kind, r) {}
+  explicit Move(SourceRange r) : Instruction(static_kind, r) {}
+  void parts(auto& p) const {
+    p.name(mode == MoveMode::along ? "move-along" : "move-to")
+        .operand(clip)
+        .operand(target)
+        .option("tolerance", tolerance_from, tolerance_to)
+        .option("steps", steps);
+  }
 };
 
 // `support HAND on SURFACE [at POINT]`
-struct Support final : Stmt {
+struct Support final : Instruction {
   static constexpr StmtKind static_kind = StmtKind::support;
   ExprPtr hand;
   ExprPtr surface;
   ExprPtr at;  // null when absent
-  explicit Support(SourceRange r) : Stmt(static_kind, r) {}
+  explicit Support(SourceRange r) : Instruction(static_kind, r) {}
+  void parts(auto& p) const { p.operand(hand).operand(surface).option("at", at); }
 };
 
 // `snap CLIP into FIXTURE force FORCE [over LENGTH]`
-struct Snap final : Stmt {
+struct Snap final : Instruction {
   static constexpr StmtKind static_kind = StmtKind::snap;
   ExprPtr clip;
   ExprPtr fixture;
   ExprPtr force;
   ExprPtr over;  // null when absent
-  explicit Snap(SourceRange r) : Stmt(static_kind, r) {}
+  explicit Snap(SourceRange r) : Instruction(static_kind, r) {}
+  void parts(auto& p) const { p.operand(clip).operand(fixture).option("force", force).option("over", over); }
 };
 
 // `look at TARGET`
-struct Look final : Stmt {
+struct Look final : Instruction {
   static constexpr StmtKind static_kind = StmtKind::look;
   ExprPtr target;
-  explicit Look(SourceRange r) : Stmt(static_kind, r) {}
+  explicit Look(SourceRange r) : Instruction(static_kind, r) {}
+  void parts(auto& p) const { p.operand(target); }
 };
 
 // `wait DURATION`
-struct Wait final : Stmt {
+struct Wait final : Instruction {
   static constexpr StmtKind static_kind = StmtKind::wait;
   ExprPtr duration;
-  explicit Wait(SourceRange r) : Stmt(static_kind, r) {}
+  explicit Wait(SourceRange r) : Instruction(static_kind, r) {}
+  void parts(auto& p) const { p.operand(duration); }
 };
 
 // `feedback on` / `feedback off`
-struct Feedback final : Stmt {
+struct Feedback final : Instruction {
   static constexpr StmtKind static_kind = StmtKind::feedback;
   bool on = true;
   SourceRange word_range{};
-  explicit Feedback(SourceRange r) : Stmt(static_kind, r) {}
+  explicit Feedback(SourceRange r) : Instruction(static_kind, r) {}
+  void parts(auto& p) const { p.word(on ? "on" : "off"); }
 };
 
 enum class FeetMode { fixed, sliding };
 
 // `feet fixed` / `feet sliding`
-struct Feet final : Stmt {
+struct Feet final : Instruction {
   static constexpr StmtKind static_kind = StmtKind::feet;
   FeetMode mode = FeetMode::fixed;
   SourceRange word_range{};
-  explicit Feet(SourceRange r) : Stmt(static_kind, r) {}
+  explicit Feet(SourceRange r) : Instruction(static_kind, r) {}
+  void parts(auto& p) const { p.word(mode == FeetMode::fixed ? "fixed" : "sliding"); }
 };
 
 // `reset`: the scene returns to its state before the run's first instruction (docs/language.md)
-struct Reset final : Stmt {
+struct Reset final : Instruction {
   static constexpr StmtKind static_kind = StmtKind::reset;
-  explicit Reset(SourceRange r) : Stmt(static_kind, r) {}
+  explicit Reset(SourceRange r) : Instruction(static_kind, r) {}
+  void parts(auto&) const {}
 };
 
 // One parsed file.
@@ -519,8 +545,9 @@ struct Script {
 // Names of operators and kinds (as written in source).
 
 const char* expr_kind_name(ExprKind kind);
-const char* stmt_kind_name(StmtKind kind);  // "import", "declaration", "grasp", ...
-const char* decl_kind_name(DeclKind kind);  // "manikin", "clip_group", ...
+const char* stmt_kind_name(StmtKind kind);   // "import", "declaration", "grasp", ...
+bool is_instruction(const Stmt& statement);  // its node derives from Instruction
+const char* decl_kind_name(DeclKind kind);   // "manikin", "clip_group", ...
 std::optional<DeclKind> decl_kind_from_name(std::string_view word);
 const char* unary_op_text(UnaryOp op);    // "-", "+", "not"
 const char* binary_op_text(BinaryOp op);  // "or", "and", "==", "+", "^", ...

@@ -1,5 +1,7 @@
 #include "lang/ast_printer.hpp"
 
+#include <type_traits>
+
 namespace marionette::lang {
 
 namespace {
@@ -275,74 +277,47 @@ class Printer {
 
   void node(const CallStmt& c) { expr(*c.call); }
 
-  void node(const Grasp& g) {
-    out += "(grasp ";
-    expr(*g.clip);
-    out += ' ';
-    expr(*g.hand);
-    opt("offset", g.offset);
-    opt("free-about", g.free_about);
-    out += ')';
+  // An instruction, from its parts (ast.hpp's Instruction): "(name part part ...)".
+  template <class T>
+  requires std::is_base_of_v<Instruction, T>
+  void node(const T& instruction) {
+    Printer body;
+    Parts parts{stmt_kind_name(T::static_kind), body};
+    instruction.parts(parts);
+    out += std::string("(") + parts.head + body.out + ")";
   }
 
-  void node(const Release& r) {
-    out += "(release ";
-    expr(*r.hand);
-    out += ')';
-  }
-
-  void node(const Move& m) {
-    out += m.mode == MoveMode::along ? "(move-along " : "(move-to ";
-    expr(*m.clip);
-    out += ' ';
-    expr(*m.target);
-    if (m.tolerance_from) {
-      out += " (tolerance ";
-      expr(*m.tolerance_from);
-      out += ' ';
-      expr(*m.tolerance_to);
-      out += ')';
+  // What an instruction's parts() writes to: its head, and its parts into `body`.
+  struct Parts {
+    const char* head;
+    Printer& body;
+    Parts& name(const char* n) {
+      head = n;
+      return *this;
     }
-    opt("steps", m.steps);
-    out += ')';
-  }
-
-  void node(const Support& s) {
-    out += "(support ";
-    expr(*s.hand);
-    out += ' ';
-    expr(*s.surface);
-    opt("at", s.at);
-    out += ')';
-  }
-
-  void node(const Snap& s) {
-    out += "(snap ";
-    expr(*s.clip);
-    out += ' ';
-    expr(*s.fixture);
-    opt("force", s.force);
-    opt("over", s.over);
-    out += ')';
-  }
-
-  void node(const Look& l) {
-    out += "(look ";
-    expr(*l.target);
-    out += ')';
-  }
-
-  void node(const Wait& w) {
-    out += "(wait ";
-    expr(*w.duration);
-    out += ')';
-  }
-
-  void node(const Feedback& f) { out += f.on ? "(feedback on)" : "(feedback off)"; }
-
-  void node(const Feet& f) { out += f.mode == FeetMode::fixed ? "(feet fixed)" : "(feet sliding)"; }
-
-  void node(const Reset&) { out += "(reset)"; }
+    Parts& operand(const ExprPtr& e) {
+      body.out += ' ';
+      body.expr(*e);
+      return *this;
+    }
+    Parts& option(const char* label, const ExprPtr& e) {
+      body.opt(label, e);
+      return *this;
+    }
+    Parts& option(const char* label, const ExprPtr& a, const ExprPtr& b) {
+      if (!a) return *this;
+      body.out += std::string(" (") + label + " ";
+      body.expr(*a);
+      body.out += ' ';
+      body.expr(*b);
+      body.out += ')';
+      return *this;
+    }
+    Parts& word(const char* w) {
+      body.out.append(" ").append(w);
+      return *this;
+    }
+  };
 };
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "lang/lexer.hpp"
 
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <cmath>
@@ -10,58 +11,25 @@ namespace marionette::lang {
 
 namespace {
 
-constexpr std::array<std::pair<std::string_view, TokenKind>, 50> kKeywords{{
-    {"import", TokenKind::kw_import},
-    {"manikin", TokenKind::kw_manikin},
-    {"floor", TokenKind::kw_floor},
-    {"box", TokenKind::kw_box},
-    {"sphere", TokenKind::kw_sphere},
-    {"cylinder", TokenKind::kw_cylinder},
-    {"capsule", TokenKind::kw_capsule},
-    {"plane", TokenKind::kw_plane},
-    {"mesh", TokenKind::kw_mesh},
-    {"surface", TokenKind::kw_surface},
-    {"fixture", TokenKind::kw_fixture},
-    {"cable", TokenKind::kw_cable},
-    {"segment", TokenKind::kw_segment},
-    {"clip", TokenKind::kw_clip},
-    {"clip_group", TokenKind::kw_clip_group},
-    {"material", TokenKind::kw_material},
-    {"manikin_model", TokenKind::kw_manikin_model},
-    {"path", TokenKind::kw_path},
-    {"frame", TokenKind::kw_frame},
-    {"task", TokenKind::kw_task},
-    {"proc", TokenKind::kw_proc},
-    {"let", TokenKind::kw_let},
-    {"if", TokenKind::kw_if},
-    {"else", TokenKind::kw_else},
-    {"for", TokenKind::kw_for},
-    {"in", TokenKind::kw_in},
-    {"expect", TokenKind::kw_expect},
-    {"within", TokenKind::kw_within},
-    {"print", TokenKind::kw_print},
-    {"grasp", TokenKind::kw_grasp},
-    {"release", TokenKind::kw_release},
-    {"move", TokenKind::kw_move},
-    {"along", TokenKind::kw_along},
-    {"to", TokenKind::kw_to},
-    {"tolerance", TokenKind::kw_tolerance},
-    {"support", TokenKind::kw_support},
-    {"snap", TokenKind::kw_snap},
-    {"into", TokenKind::kw_into},
-    {"force", TokenKind::kw_force},
-    {"look", TokenKind::kw_look},
-    {"at", TokenKind::kw_at},
-    {"wait", TokenKind::kw_wait},
-    {"feedback", TokenKind::kw_feedback},
-    {"feet", TokenKind::kw_feet},
-    {"reset", TokenKind::kw_reset},
-    {"true", TokenKind::kw_true},
-    {"false", TokenKind::kw_false},
-    {"and", TokenKind::kw_and},
-    {"or", TokenKind::kw_or},
-    {"not", TokenKind::kw_not},
-}};
+#define MARIONETTE_KEYWORD_ROW(kind, spelling, role) Keyword{spelling, TokenKind::kind, KeywordRole::role},
+constexpr Keyword kKeywords[] = {MARIONETTE_KEYWORDS(MARIONETTE_KEYWORD_ROW)};
+#undef MARIONETTE_KEYWORD_ROW
+
+// kKeywords[i] is the keyword of TokenKind `string` + 1 + i (keyword() relies on it).
+constexpr bool keywords_in_token_order() {
+  std::size_t i = static_cast<std::size_t>(TokenKind::string) + 1;
+  for (const Keyword& k : kKeywords) {
+    if (static_cast<std::size_t>(k.kind) != i++) return false;
+  }
+  return i == static_cast<std::size_t>(TokenKind::lparen);
+}
+static_assert(keywords_in_token_order());
+
+constexpr std::size_t longest_keyword() {
+  std::size_t n = 0;
+  for (const Keyword& k : kKeywords) n = std::max(n, k.spelling.size());
+  return n;
+}
 
 bool is_ident_start(unsigned char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_'; }
 bool is_digit(unsigned char c) { return c >= '0' && c <= '9'; }
@@ -510,19 +478,25 @@ class Lexer {
 }  // namespace
 
 std::optional<TokenKind> keyword_kind(std::string_view word) {
-  if (word.empty() || word.size() > 13) return std::nullopt;
-  for (const auto& [name, kind] : kKeywords) {
-    if (name == word) return kind;
+  if (word.empty() || word.size() > longest_keyword()) return std::nullopt;
+  for (const Keyword& k : kKeywords) {
+    if (k.spelling == word) return k.kind;
   }
   return std::nullopt;
 }
 
-bool is_keyword(TokenKind kind) { return kind >= TokenKind::kw_import && kind <= TokenKind::kw_not; }
+// The keywords are the token kinds between `string` and the first punctuation (token.hpp).
+bool is_keyword(TokenKind kind) { return kind > TokenKind::string && kind < TokenKind::lparen; }
+
+std::span<const Keyword> keywords() { return kKeywords; }
+
+const Keyword* keyword(TokenKind kind) {
+  if (!is_keyword(kind)) return nullptr;
+  return &kKeywords[static_cast<std::size_t>(kind) - static_cast<std::size_t>(TokenKind::string) - 1];
+}
 
 std::string token_kind_spelling(TokenKind kind) {
-  for (const auto& [name, k] : kKeywords) {
-    if (k == kind) return std::string("'").append(name).append("'");
-  }
+  if (const Keyword* k = keyword(kind)) return std::string("'").append(k->spelling).append("'");
   switch (kind) {
     case TokenKind::end_of_file: return "the end of the file";
     case TokenKind::newline: return "the end of the line";

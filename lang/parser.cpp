@@ -33,19 +33,8 @@ bool is_decl_keyword(TK k) {
 }
 
 bool is_instruction_keyword(TK k) {
-  switch (k) {
-    case TK::kw_grasp:
-    case TK::kw_release:
-    case TK::kw_move:
-    case TK::kw_support:
-    case TK::kw_snap:
-    case TK::kw_look:
-    case TK::kw_wait:
-    case TK::kw_feedback:
-    case TK::kw_feet:
-    case TK::kw_reset: return true;
-    default: return false;
-  }
+  const Keyword* kw = keyword(k);
+  return kw && kw->role == KeywordRole::instruction;
 }
 
 // Keywords that begin a statement and cannot appear inside an expression.
@@ -65,13 +54,19 @@ bool is_statement_keyword(TK k) {
   }
 }
 
-// Words a misspelt statement keyword is compared against.
+// Words a misspelt statement keyword is compared against: the declarations and core statements,
+// then every instruction (MARIONETTE_KEYWORDS).
 const std::vector<std::string>& statement_words() {
-  static const std::vector<std::string> words{
-      "import",  "manikin",  "manikin_model", "floor",  "box",        "sphere",  "cylinder", "capsule", "plane", "mesh",
-      "surface", "fixture",  "material",      "cable",  "clip_group", "path",    "frame",    "task",    "proc",  "let",
-      "if",      "for",      "print",         "expect", "grasp",      "release", "move",     "support", "snap",  "look",
-      "wait",    "feedback", "feet",          "reset"};
+  static const std::vector<std::string> words = [] {
+    std::vector<std::string> w{"import",     "manikin", "manikin_model", "floor",   "box",     "sphere",   "cylinder",
+                               "capsule",    "plane",   "mesh",          "surface", "fixture", "material", "cable",
+                               "clip_group", "path",    "frame",         "task",    "proc",    "let",      "if",
+                               "for",        "print",   "expect"};
+    for (const Keyword& k : keywords()) {
+      if (k.role == KeywordRole::instruction) w.emplace_back(k.spelling);
+    }
+    return w;
+  }();
   return words;
 }
 

@@ -1,4 +1,4 @@
-// The coupled executor's entry points: prepare, begin (dispatched to the operation's begin_*), next
+// The coupled executor's entry points: prepare, begin (dispatched to the operation's Impl::begin overload), next
 // (to its step_*), snapshot and restore. The parts are in runtime/executor/ (docs/architecture.md,
 // "adding an instruction").
 #include "runtime/assembly_executor.hpp"
@@ -17,13 +17,6 @@ class StateSnapshot final : public ExecutorSnapshot {
   std::unique_ptr<ExecutorSnapshot> clone() const override { return std::make_unique<StateSnapshot>(state); }
   State state;
 };
-
-template <class... F>
-struct Overloaded : F... {
-  using F::operator()...;
-};
-template <class... F>
-Overloaded(F...) -> Overloaded<F...>;
 
 }  // namespace
 
@@ -65,20 +58,8 @@ void AssemblyExecutor::Impl::begin_common(const Operation& operation, const Exec
 BeginResult AssemblyExecutor::begin(const Operation& operation, const ExecutionContext& context) {
   Impl& I = *impl_;
   I.begin_common(operation, context);
-  return std::visit(Overloaded{
-                        [&](const GraspOp& k) { return I.begin_grasp(k, context); },
-                        [&](const MoveAlongOp& k) { return I.begin_move_along(k, context); },
-                        [&](const MoveToOp& k) { return I.begin_move_to(k, context); },
-                        [&](const SnapOp& k) { return I.begin_snap(k, context); },
-                        [&](const ReleaseOp& k) { return I.begin_release(k, context); },
-                        [&](const SupportOp& k) { return I.begin_support(k, context); },
-                        [&](const WaitOp& k) { return I.begin_wait(k); },
-                        [&](const LookAtOp& k) { return I.begin_look(k); },
-                        [&](const FeedbackOp& k) { return I.begin_feedback(k); },
-                        [&](const FeetOp& k) { return I.begin_feet(k); },
-                        [&](const ResetOp&) { return I.begin_reset(operation); },
-                    },
-                    operation.kind);
+  // The operation family's Impl::begin overload (runtime/executor/executor_impl.hpp).
+  return std::visit([&](const auto& k) { return I.begin(k, context); }, operation.kind);
 }
 
 NextResult AssemblyExecutor::next(Frame& frame, const ExecutionContext& context) {

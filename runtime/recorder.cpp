@@ -323,58 +323,52 @@ json scene_json(const RunState& st) {
   return j;
 }
 
-json operation_arguments(const Scene& scene, const Operation& op) {
+// An operation's arguments in the motion file (docs/output.md): what each operation's arguments()
+// lists (runtime/operation.hpp), one member at a time; an optional member only when it is set.
+class Arguments {
+ public:
+  explicit Arguments(const Scene& scene) : scene_(scene) {}
   json j = json::object();  // {} for an operation without arguments (reset)
-  std::visit(
-      [&](const auto& k) {
-        using T = std::decay_t<decltype(k)>;
-        auto tol = [&](const std::optional<Tolerance>& t) {
-          if (t) j["tolerance"] = {{"from", t->from}, {"to", t->to}};
-        };
-        if constexpr (std::is_same_v<T, GraspOp>) {
-          j["clip"] = clip_ref(scene, k.clip);
-          j["hand"] = scene.hand_name(k.hand);
-          j["offset"] = vec(k.offset);
-          put_vec(j, "free_axis", k.free_axis);
-        } else if constexpr (std::is_same_v<T, ReleaseOp>) {
-          j["hand"] = scene.hand_name(k.hand);
-        } else if constexpr (std::is_same_v<T, MoveAlongOp>) {
-          j["clip"] = clip_ref(scene, k.clip);
-          j["path"] = {{"kind", path_kind_name(k.path->kind())}, {"length", k.path->length()}};
-          json pts = json::array();
-          for (const Vec3& v : k.path->points()) pts.push_back(vec(v));
-          j["path"]["points"] = pts;
-          tol(k.tolerance);
-          put(j, "steps", k.steps);
-        } else if constexpr (std::is_same_v<T, MoveToOp>) {
-          j["clip"] = clip_ref(scene, k.clip);
-          j["position"] = vec(k.position);
-          if (k.orientation) j["rotation"] = rot(*k.orientation);
-          if (k.fixture) j["fixture"] = scene.fixtures.at(*k.fixture).name;
-          tol(k.tolerance);
-          put(j, "steps", k.steps);
-        } else if constexpr (std::is_same_v<T, SupportOp>) {
-          j["limb"] = scene.entity_name(k.limb);
-          j["surface"] = entity_json(scene, k.surface);
-          put_vec(j, "at", k.at);
-        } else if constexpr (std::is_same_v<T, SnapOp>) {
-          j["clip"] = clip_ref(scene, k.clip);
-          j["fixture"] = scene.fixtures.at(k.fixture).name;
-          j["force"] = k.force;
-          j["over"] = k.over;
-        } else if constexpr (std::is_same_v<T, LookAtOp>) {
-          j["point"] = vec(k.point);
-          if (k.target) j["target"] = entity_json(scene, *k.target);
-        } else if constexpr (std::is_same_v<T, WaitOp>) {
-          j["duration"] = k.duration;
-        } else if constexpr (std::is_same_v<T, FeedbackOp>) {
-          j["on"] = k.on;
-        } else if constexpr (std::is_same_v<T, FeetOp>) {
-          j["sliding"] = k.sliding;
-        }
-      },
-      op.kind);
-  return j;
+
+  Arguments& clip(const char* key, const ClipRef& c) { return set(key, clip_ref(scene_, c)); }
+  Arguments& hand(const char* key, const HandRef& h) { return set(key, scene_.hand_name(h)); }
+  Arguments& limb(const char* key, const EntityRef& e) { return set(key, scene_.entity_name(e)); }
+  Arguments& entity(const char* key, const EntityRef& e) { return set(key, entity_json(scene_, e)); }
+  Arguments& entity(const char* key, const std::optional<EntityRef>& e) { return e ? entity(key, *e) : *this; }
+  Arguments& fixture(const char* key, std::uint32_t f) { return set(key, scene_.fixtures.at(f).name); }
+  Arguments& fixture(const char* key, const std::optional<std::uint32_t>& f) { return f ? fixture(key, *f) : *this; }
+  Arguments& vector(const char* key, const Vec3& v) { return set(key, vec(v)); }
+  Arguments& vector(const char* key, const std::optional<Vec3>& v) { return v ? vector(key, *v) : *this; }
+  Arguments& rotation(const char* key, const std::optional<Rotation>& r) { return r ? set(key, rot(*r)) : *this; }
+  Arguments& path(const char* key, const PathPtr& p) {
+    json pts = json::array();
+    for (const Vec3& v : p->points()) pts.push_back(vec(v));
+    return set(key, {{"kind", path_kind_name(p->kind())}, {"length", p->length()}, {"points", pts}});
+  }
+  Arguments& tolerance(const char* key, const std::optional<Tolerance>& t) {
+    return t ? set(key, {{"from", t->from}, {"to", t->to}}) : *this;
+  }
+  template <class T>
+  Arguments& value(const char* key, const T& v) {
+    return set(key, v);
+  }
+  template <class T>
+  Arguments& value(const char* key, const std::optional<T>& v) {
+    return v ? set(key, *v) : *this;
+  }
+
+ private:
+  Arguments& set(const char* key, json value) {
+    j[key] = std::move(value);
+    return *this;
+  }
+  const Scene& scene_;
+};
+
+json operation_arguments(const Scene& scene, const Operation& op) {
+  Arguments arguments(scene);
+  std::visit([&](const auto& k) { k.arguments(arguments); }, op.kind);
+  return arguments.j;
 }
 
 const char* status_name(OperationStatus s) {

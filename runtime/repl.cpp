@@ -613,7 +613,7 @@ void Repl::replay(const Position& target) {
       s = settle();
       if (s != Stop::done) break;
       const ast::Stmt* next = seq_->next_statement();
-      if (next == nullptr || is_instruction(*next)) break;
+      if (next == nullptr || ast::is_instruction(*next)) break;
       if (next->range.file == main_file_ &&
           sources_.file(main_file_).line_column(next->range.begin).line == *target.line)
         break;

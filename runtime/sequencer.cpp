@@ -8,22 +8,6 @@ namespace marionette::runtime {
 
 namespace ast = lang::ast;
 
-bool is_instruction(const ast::Stmt& s) {
-  switch (s.kind) {
-    case ast::StmtKind::grasp:
-    case ast::StmtKind::release:
-    case ast::StmtKind::move:
-    case ast::StmtKind::support:
-    case ast::StmtKind::snap:
-    case ast::StmtKind::look:
-    case ast::StmtKind::wait:
-    case ast::StmtKind::feedback:
-    case ast::StmtKind::feet:
-    case ast::StmtKind::reset: return true;
-    default: return false;
-  }
-}
-
 Snapshot::Snapshot(const Snapshot& other)
     : state_(other.state_), executor_(other.executor_ ? other.executor_->clone() : nullptr) {}
 
@@ -287,7 +271,7 @@ StepEvent Sequencer::execute(const ast::Stmt& s, bool module_level) {
       return {K::internal, s.range};
     }
     default:
-      if (is_instruction(s)) return begin_operation(s);
+      if (ast::is_instruction(s)) return begin_operation(s);
       break;
   }
   return {K::internal, s.range};

@@ -46,9 +46,6 @@ struct StepEvent {
       : kind(k), range(r), operation(op), frame(fr) {}
 };
 
-// Whether a statement is an instruction (grasp, release, move, ..., feet): one operation.
-bool is_instruction(const lang::ast::Stmt& statement);
-
 // A complete copy of a run's state, executor included. Copyable.
 class Snapshot {
  public:

@@ -341,8 +341,11 @@ struct AssemblyExecutor::Impl {
   std::string start_cable_solver(const Scene& s, cable::NetworkSpec net, ModelLayout& layout);
 
   // --- operations: begin and step (executor/reach.cpp, motion.cpp, release.cpp, support.cpp, instant.cpp) ---
+  // One `begin(const XOp&, const ExecutionContext&)` per alternative of Operation::kind, in its family's
+  // file: AssemblyExecutor::begin calls it by overload resolution (it does not compile while one is
+  // missing).
   void begin_common(const Operation& operation, const ExecutionContext& context);
-  BeginResult begin_grasp(const GraspOp& k, const ExecutionContext& context);
+  BeginResult begin(const GraspOp& k, const ExecutionContext& context);
   NextResult step_reach(Frame& frame, const ExecutionContext& context);
   void start_reach();
   void lock_grips();
@@ -351,24 +354,24 @@ struct AssemblyExecutor::Impl {
   // (executor/approach.cpp). Empty when planned (st.approach, st.steps), else why not.
   std::string plan_reach(const std::string& direct_failure, std::string& note);
   std::string begin_motion(const ClipRef& clip, const ExecutionContext& context);
-  BeginResult begin_move_along(const MoveAlongOp& k, const ExecutionContext& context);
-  BeginResult begin_move_to(const MoveToOp& k, const ExecutionContext& context);
-  BeginResult begin_snap(const SnapOp& k, const ExecutionContext& context);
+  BeginResult begin(const MoveAlongOp& k, const ExecutionContext& context);
+  BeginResult begin(const MoveToOp& k, const ExecutionContext& context);
+  BeginResult begin(const SnapOp& k, const ExecutionContext& context);
   void motion_steps(std::optional<int> steps);
   // nullopt: the frame failed and is to be tried again with a smaller step.
   std::optional<NextResult> step_motion(Frame& frame, const ExecutionContext& context);
-  BeginResult begin_release(const ReleaseOp& k, const ExecutionContext& context);
+  BeginResult begin(const ReleaseOp& k, const ExecutionContext& context);
   NextResult step_release(Frame& frame);
-  BeginResult begin_support(const SupportOp& k, const ExecutionContext& context);
+  BeginResult begin(const SupportOp& k, const ExecutionContext& context);
   Support support_surface(const SupportOp& k, const ExecutionContext& context) const;
   BeginResult begin_foot_support(const SupportOp& k, const ExecutionContext& context, const Support& sup,
                                  double surface_height);
   NextResult step_support(Frame& frame);
-  BeginResult begin_wait(const WaitOp& k);
-  BeginResult begin_look(const LookAtOp& k);
-  BeginResult begin_feedback(const FeedbackOp& k);
-  BeginResult begin_feet(const FeetOp& k);
-  BeginResult begin_reset(const Operation& operation);
+  BeginResult begin(const WaitOp& k, const ExecutionContext&);
+  BeginResult begin(const LookAtOp& k, const ExecutionContext&);
+  BeginResult begin(const FeedbackOp& k, const ExecutionContext&);
+  BeginResult begin(const FeetOp& k, const ExecutionContext&);
+  BeginResult begin(const ResetOp&, const ExecutionContext&);
   NextResult step_single(Frame& frame);
 
   // --- frame solving (executor/solve.cpp, solve_once.cpp) ---

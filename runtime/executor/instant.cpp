@@ -5,14 +5,14 @@
 
 namespace marionette::runtime {
 
-BeginResult AssemblyExecutor::Impl::begin_wait(const WaitOp& k) {
+BeginResult AssemblyExecutor::Impl::begin(const WaitOp& k, const ExecutionContext&) {
   st.involved.assign(st.bodies.size(), 1);
   st.kind = OpKind::single;
   st.wait = k.duration;
   return {};
 }
 
-BeginResult AssemblyExecutor::Impl::begin_look(const LookAtOp& k) {
+BeginResult AssemblyExecutor::Impl::begin(const LookAtOp& k, const ExecutionContext&) {
   for (std::size_t m = 0; m < st.bodies.size(); ++m)
     if (!k.manikin || *k.manikin == m) {
       st.involved[m] = 1;
@@ -23,13 +23,13 @@ BeginResult AssemblyExecutor::Impl::begin_look(const LookAtOp& k) {
   return {};
 }
 
-BeginResult AssemblyExecutor::Impl::begin_feedback(const FeedbackOp& k) {
+BeginResult AssemblyExecutor::Impl::begin(const FeedbackOp& k, const ExecutionContext&) {
   st.feedback = k.on;
   st.kind = OpKind::instant;
   return {};
 }
 
-BeginResult AssemblyExecutor::Impl::begin_feet(const FeetOp& k) {
+BeginResult AssemblyExecutor::Impl::begin(const FeetOp& k, const ExecutionContext&) {
   for (Body& b : st.bodies) b.feet_sliding = k.sliding;
   st.kind = OpKind::instant;
   return {};
@@ -38,12 +38,13 @@ BeginResult AssemblyExecutor::Impl::begin_feet(const FeetOp& k) {
 // Everything as after prepare() — postures (cold: the next solve starts without a warm start, as
 // the first one did), feet, grasps, supports, snaps, gaze, the cable shapes — except the clock. The
 // next operation's first frame shows the reset scene.
-BeginResult AssemblyExecutor::Impl::begin_reset(const Operation& operation) {
+BeginResult AssemblyExecutor::Impl::begin(const ResetOp&, const ExecutionContext&) {
   const double time = st.time;
+  Operation operation = std::move(st.op);  // begin_common's
   st = initial;
   rebuild_cable();
   st.time = time;
-  st.op = operation;
+  st.op = std::move(operation);
   st.involved.assign(st.bodies.size(), 0);
   st.kind = OpKind::instant;
   return {};

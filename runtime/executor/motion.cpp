@@ -42,7 +42,7 @@ void AssemblyExecutor::Impl::motion_steps(std::optional<int> steps) {
   st.du = st.du_max;
 }
 
-BeginResult AssemblyExecutor::Impl::begin_move_along(const MoveAlongOp& k, const ExecutionContext& context) {
+BeginResult AssemblyExecutor::Impl::begin(const MoveAlongOp& k, const ExecutionContext& context) {
   if (std::string e = begin_motion(k.clip, context); !e.empty()) return begin_failed(e);
   st.path = k.path;
   st.path_length = k.path->length();
@@ -58,7 +58,7 @@ BeginResult AssemblyExecutor::Impl::begin_move_along(const MoveAlongOp& k, const
   return {};
 }
 
-BeginResult AssemblyExecutor::Impl::begin_move_to(const MoveToOp& k, const ExecutionContext& context) {
+BeginResult AssemblyExecutor::Impl::begin(const MoveToOp& k, const ExecutionContext& context) {
   if (std::string e = begin_motion(k.clip, context); !e.empty()) return begin_failed(e);
   st.to.translation() = ev(k.position);
   if (k.orientation) st.to.linear() = em(*k.orientation);
@@ -70,7 +70,7 @@ BeginResult AssemblyExecutor::Impl::begin_move_to(const MoveToOp& k, const Execu
   return {};
 }
 
-BeginResult AssemblyExecutor::Impl::begin_snap(const SnapOp& k, const ExecutionContext& context) {
+BeginResult AssemblyExecutor::Impl::begin(const SnapOp& k, const ExecutionContext& context) {
   if (std::string e = begin_motion(k.clip, context); !e.empty()) return begin_failed(e);
   const FixtureSpec& fx = context.scene.fixtures.at(k.fixture);
   st.to.translation() = ev(fx.position);

@@ -6,7 +6,7 @@
 
 namespace marionette::runtime {
 
-BeginResult AssemblyExecutor::Impl::begin_grasp(const GraspOp& k, const ExecutionContext& context) {
+BeginResult AssemblyExecutor::Impl::begin(const GraspOp& k, const ExecutionContext& context) {
   if (std::string e = check_clip(k.clip, context.scene); !e.empty()) return begin_failed(e);
   if (k.free_axis) {
     // The hand can turn only about an axis of its grip frame, and the grip frame's axes are

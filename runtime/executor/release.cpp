@@ -7,7 +7,7 @@ namespace marionette::runtime {
 // The hand lets go gradually: over the release frames the load it felt falls linearly to zero
 // while the hand is free, so a manikin that leaned into a push can stand up again (one frame when
 // the hand felt nothing).
-BeginResult AssemblyExecutor::Impl::begin_release(const ReleaseOp& k, const ExecutionContext& context) {
+BeginResult AssemblyExecutor::Impl::begin(const ReleaseOp& k, const ExecutionContext& context) {
   const std::size_t m = k.hand.manikin;
   st.involved.at(m) = 1;
   st.kind = OpKind::release;

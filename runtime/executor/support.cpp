@@ -35,7 +35,7 @@ Support AssemblyExecutor::Impl::support_surface(const SupportOp& k, const Execut
   return sup;
 }
 
-BeginResult AssemblyExecutor::Impl::begin_support(const SupportOp& k, const ExecutionContext& context) {
+BeginResult AssemblyExecutor::Impl::begin(const SupportOp& k, const ExecutionContext& context) {
   const std::size_t m = k.limb.index;
   st.involved.at(m) = 1;
   const int h = k.limb.kind == EntityKind::hand ? hand_index(static_cast<Hand>(k.limb.sub)) : 0;

@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <set>
 #include <string>
 
 #include "lang/ast.hpp"
@@ -10,6 +11,7 @@
 #include "lang/diagnostics.hpp"
 #include "lang/parser.hpp"
 #include "lang/source.hpp"
+#include "lang/token.hpp"
 #include "tests/lang/parser_test_util.hpp"
 
 namespace marionette::lang {
@@ -269,6 +271,33 @@ TEST(Parser, ResetIsAnInstructionWithoutOperands) {
   const auto e = errs("task t {\n  reset scene\n}\n");
   ASSERT_FALSE(e.empty());
   EXPECT_EQ(e[0].substr(0, 4), "2:9 ") << e[0];
+}
+
+// The keyword table (token.hpp's MARIONETTE_KEYWORDS, role `instruction`) and the nodes (ast.hpp's
+// Instruction) agree: every instruction keyword begins a statement that is an instruction, and every
+// other statement is not one. A new instruction keyword fails this test until it has a line here.
+TEST(Parser, InstructionKeywordsAndNodesAgree) {
+  const std::string body =
+      "grasp h.c with left_hand\n  release left_hand\n  move h.c to f\n  support left_hand on s\n"
+      "  snap h.c into f force 5 N\n  look at h.c\n  wait 1 s\n  feedback on\n  feet fixed\n  reset\n"
+      "  let x = 1\n  x = 2\n  print x\n  expect x > 1\n  p(x)\n  for i in [1] { }\n  if x > 1 { }";
+  auto p = parse_text("task t {\n  " + body + "\n}\n");
+  ASSERT_TRUE(p->errors().empty()) << p->diagnostics->render_all_text();
+  const auto* task = p->script->statements.at(0)->as<ast::Task>();
+  ASSERT_NE(task, nullptr);
+  std::set<std::string> instructions;
+  for (const auto& st : task->body.statements) {
+    const std::string word = p->text(st->range).substr(0, p->text(st->range).find(' '));
+    const auto kind = keyword_kind(word);
+    const bool instruction_keyword = kind && keyword(*kind)->role == KeywordRole::instruction;
+    EXPECT_EQ(ast::is_instruction(*st), instruction_keyword) << word;
+    if (instruction_keyword) instructions.insert(word);
+  }
+  std::set<std::string> table;
+  for (const Keyword& k : keywords()) {
+    if (k.role == KeywordRole::instruction) table.emplace(k.spelling);
+  }
+  EXPECT_EQ(instructions, table);
 }
 
 }  // namespace
