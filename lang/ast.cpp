@@ -155,6 +155,21 @@ int binary_op_precedence(BinaryOp op) {
 
 bool is_comparison(BinaryOp op) { return binary_op_precedence(op) == 5; }
 
+std::string string_literal_text(const std::string& value) {
+  std::string out = "\"";
+  for (char c : value) {
+    switch (c) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\"; break;
+      case '\n': out += "\\n"; break;
+      case '\t': out += "\\t"; break;
+      default: out += c;
+    }
+  }
+  out += '"';
+  return out;
+}
+
 std::string unit_text(const UnitExpr& unit) {
   std::string out;
   bool first = true;

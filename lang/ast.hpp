@@ -75,14 +75,16 @@ enum class ExprKind {
   convert,  // Convert         e in UNIT
 };
 
-struct Expr {
-  const ExprKind kind;
+// What every node of both families has: its kind tag and its range. Not copyable.
+template <class Kind>
+struct TaggedNode {
+  const Kind kind;
   SourceRange range{};
 
-  Expr(ExprKind k, SourceRange r) : kind(k), range(r) {}
-  Expr(const Expr&) = delete;
-  Expr& operator=(const Expr&) = delete;
-  virtual ~Expr() = default;
+  TaggedNode(Kind k, SourceRange r) : kind(k), range(r) {}
+  TaggedNode(const TaggedNode&) = delete;
+  TaggedNode& operator=(const TaggedNode&) = delete;
+  virtual ~TaggedNode() = default;
 
   // The node as its concrete type, or nullptr when the tag differs: `if (auto* n = e.as<Name>())`.
   template <class T>
@@ -93,6 +95,10 @@ struct Expr {
   T* as() {
     return kind == T::static_kind ? static_cast<T*>(this) : nullptr;
   }
+};
+
+struct Expr : TaggedNode<ExprKind> {
+  Expr(ExprKind k, SourceRange r) : TaggedNode(k, r) {}
 };
 using ExprPtr = std::unique_ptr<Expr>;
 
@@ -251,23 +257,8 @@ enum class StmtKind {
   reset,        // Reset
 };
 
-struct Stmt {
-  const StmtKind kind;
-  SourceRange range{};
-
-  Stmt(StmtKind k, SourceRange r) : kind(k), range(r) {}
-  Stmt(const Stmt&) = delete;
-  Stmt& operator=(const Stmt&) = delete;
-  virtual ~Stmt() = default;
-
-  template <class T>
-  const T* as() const {
-    return kind == T::static_kind ? static_cast<const T*>(this) : nullptr;
-  }
-  template <class T>
-  T* as() {
-    return kind == T::static_kind ? static_cast<T*>(this) : nullptr;
-  }
+struct Stmt : TaggedNode<StmtKind> {
+  Stmt(StmtKind k, SourceRange r) : TaggedNode(k, r) {}
 };
 using StmtPtr = std::unique_ptr<Stmt>;
 
@@ -557,6 +548,8 @@ bool is_comparison(BinaryOp op);
 
 // The unit expression as canonical text: "kg/m^3", "N*m^2", "1/m", "%".
 std::string unit_text(const UnitExpr& unit);
+// A string as a literal of the language: in double quotes, with \" \\ \n \t escaped (docs/language.md §1).
+std::string string_literal_text(const std::string& value);
 
 // ---------------------------------------------------------------------------------------------
 // Visiting: ast::visit(expr, f) calls f(const Concrete&) with the node's concrete type.

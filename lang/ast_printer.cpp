@@ -95,19 +95,7 @@ class Printer {
              });
   }
 
-  void quoted(const std::string& s) {
-    out += '"';
-    for (char c : s) {
-      switch (c) {
-        case '"': out += "\\\""; break;
-        case '\\': out += "\\\\"; break;
-        case '\n': out += "\\n"; break;
-        case '\t': out += "\\t"; break;
-        default: out += c;
-      }
-    }
-    out += '"';
-  }
+  void quoted(const std::string& s) { out += string_literal_text(s); }
 
   void opt(const char* label, const ExprPtr& e) {
     if (!e) return;

@@ -13,21 +13,6 @@ namespace {
 
 using namespace ast;
 
-std::string escape_string(const std::string& value) {
-  std::string out = "\"";
-  for (char c : value) {
-    switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
-      default: out += c;
-    }
-  }
-  out += '"';
-  return out;
-}
-
 // Prints a tree back as text. Every token is emitted with (a lower bound of) its source offset,
 // so that each comment comes out between the same two tokens as in the source: comments on their
 // own line stay on their own line, comments after code stay after it.
@@ -239,7 +224,7 @@ class Formatter {
                    put(n.text, n.range.begin);
                    if (n.unit) unit(*n.unit, true);
                  },
-                 [&](const StringLiteral& s) { put(escape_string(s.value), s.range.begin); },
+                 [&](const StringLiteral& s) { put(string_literal_text(s.value), s.range.begin); },
                  [&](const BoolLiteral& b) { put(b.value ? "true" : "false", b.range.begin); },
                  [&](const Name& n) { put(n.id.name, n.range.begin); },
                  [&](const AxisLiteral& a) {
@@ -578,7 +563,7 @@ class Formatter {
   void print(const Import& i, std::uint32_t b) {
     put("import", b);
     space();
-    put(escape_string(i.path), i.path_range.begin);
+    put(string_literal_text(i.path), i.path_range.begin);
   }
 
   void print(const Declaration& d, std::uint32_t) { declaration(d); }
