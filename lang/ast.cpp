@@ -1,6 +1,7 @@
 #include "lang/ast.hpp"
 
 #include <array>
+#include <type_traits>
 
 namespace marionette::lang::ast {
 
@@ -61,6 +62,11 @@ const char* stmt_kind_name(StmtKind kind) {
     case StmtKind::reset: return "reset";
   }
   return "statement";
+}
+
+bool is_instruction(const Stmt& statement) {
+  return visit(statement,
+               [](const auto& node) { return std::is_base_of_v<Instruction, std::decay_t<decltype(node)>>; });
 }
 
 namespace {
@@ -148,6 +154,21 @@ int binary_op_precedence(BinaryOp op) {
 }
 
 bool is_comparison(BinaryOp op) { return binary_op_precedence(op) == 5; }
+
+std::string string_literal_text(const std::string& value) {
+  std::string out = "\"";
+  for (char c : value) {
+    switch (c) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\"; break;
+      case '\n': out += "\\n"; break;
+      case '\t': out += "\\t"; break;
+      default: out += c;
+    }
+  }
+  out += '"';
+  return out;
+}
 
 std::string unit_text(const UnitExpr& unit) {
   std::string out;

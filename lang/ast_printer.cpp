@@ -1,5 +1,7 @@
 #include "lang/ast_printer.hpp"
 
+#include <type_traits>
+
 namespace marionette::lang {
 
 namespace {
@@ -93,19 +95,7 @@ class Printer {
              });
   }
 
-  void quoted(const std::string& s) {
-    out += '"';
-    for (char c : s) {
-      switch (c) {
-        case '"': out += "\\\""; break;
-        case '\\': out += "\\\\"; break;
-        case '\n': out += "\\n"; break;
-        case '\t': out += "\\t"; break;
-        default: out += c;
-      }
-    }
-    out += '"';
-  }
+  void quoted(const std::string& s) { out += string_literal_text(s); }
 
   void opt(const char* label, const ExprPtr& e) {
     if (!e) return;
@@ -168,161 +158,154 @@ class Printer {
   }
 
   void stmt(const Stmt& s) {
-    visit(s, overloaded{
-                 [&](const Import& i) {
-                   out += "(import ";
-                   quoted(i.path);
-                   out += ')';
-                 },
-                 [&](const Declaration& d) { declaration(d); },
-                 [&](const Task& t) {
-                   out += "(task " + t.name.name + " ";
-                   block(t.body);
-                   out += ')';
-                 },
-                 [&](const Proc& p) {
-                   out += "(proc " + p.name.name + " (params";
-                   for (const auto& param : p.params) {
-                     out += ' ';
-                     if (param.default_value) {
-                       out += "(" + param.name.name + " ";
-                       expr(*param.default_value);
-                       out += ')';
-                     } else {
-                       out += param.name.name;
-                     }
-                   }
-                   out += ") ";
-                   block(p.body);
-                   out += ')';
-                 },
-                 [&](const Let& l) {
-                   out += "(let " + l.name.name + " ";
-                   if (l.value) {
-                     expr(*l.value);
-                   } else {
-                     out += "<error>";  // its expression failed to parse
-                   }
-                   out += ')';
-                 },
-                 [&](const Assign& a) {
-                   out += "(assign " + a.target.name + " ";
-                   expr(*a.value);
-                   out += ')';
-                 },
-                 [&](const For& f) {
-                   out += "(for " + f.variable.name + " ";
-                   if (f.is_range()) {
-                     out += "(.. ";
-                     expr(*f.source);
-                     out += ' ';
-                     expr(*f.range_end);
-                     opt("step", f.step);
-                     out += ')';
-                   } else {
-                     expr(*f.source);
-                   }
-                   out += ' ';
-                   block(f.body);
-                   out += ')';
-                 },
-                 [&](const If& i) {
-                   out += "(if";
-                   for (const auto& b : i.branches) {
-                     out += " (branch ";
-                     expr(*b.condition);
-                     out += ' ';
-                     block(b.body);
-                     out += ')';
-                   }
-                   if (i.else_block) {
-                     out += " (else ";
-                     block(*i.else_block);
-                     out += ')';
-                   }
-                   out += ')';
-                 },
-                 [&](const Print& p) {
-                   out += "(print";
-                   for (const auto& v : p.values) {
-                     out += ' ';
-                     expr(*v);
-                   }
-                   out += ')';
-                 },
-                 [&](const Expect& e) {
-                   out += e.is_approx() ? "(expect~ " : "(expect ";
-                   expr(*e.value);
-                   if (e.is_approx()) {
-                     out += ' ';
-                     expr(*e.expected);
-                     out += ' ';
-                     expr(*e.tolerance);
-                   }
-                   out += ')';
-                 },
-                 [&](const CallStmt& c) { expr(*c.call); },
-                 [&](const Grasp& g) {
-                   out += "(grasp ";
-                   expr(*g.clip);
-                   out += ' ';
-                   expr(*g.hand);
-                   opt("offset", g.offset);
-                   opt("free-about", g.free_about);
-                   out += ')';
-                 },
-                 [&](const Release& r) {
-                   out += "(release ";
-                   expr(*r.hand);
-                   out += ')';
-                 },
-                 [&](const Move& m) {
-                   out += m.mode == MoveMode::along ? "(move-along " : "(move-to ";
-                   expr(*m.clip);
-                   out += ' ';
-                   expr(*m.target);
-                   if (m.tolerance_from) {
-                     out += " (tolerance ";
-                     expr(*m.tolerance_from);
-                     out += ' ';
-                     expr(*m.tolerance_to);
-                     out += ')';
-                   }
-                   opt("steps", m.steps);
-                   out += ')';
-                 },
-                 [&](const Support& s) {
-                   out += "(support ";
-                   expr(*s.hand);
-                   out += ' ';
-                   expr(*s.surface);
-                   opt("at", s.at);
-                   out += ')';
-                 },
-                 [&](const Snap& s) {
-                   out += "(snap ";
-                   expr(*s.clip);
-                   out += ' ';
-                   expr(*s.fixture);
-                   opt("force", s.force);
-                   opt("over", s.over);
-                   out += ')';
-                 },
-                 [&](const Look& l) {
-                   out += "(look ";
-                   expr(*l.target);
-                   out += ')';
-                 },
-                 [&](const Wait& w) {
-                   out += "(wait ";
-                   expr(*w.duration);
-                   out += ')';
-                 },
-                 [&](const Feedback& f) { out += f.on ? "(feedback on)" : "(feedback off)"; },
-                 [&](const Feet& f) { out += f.mode == FeetMode::fixed ? "(feet fixed)" : "(feet sliding)"; },
-                 [&](const Reset&) { out += "(reset)"; },
-             });
+    visit(s, [&](const auto& n) { node(n); });
   }
+
+  void node(const Import& i) {
+    out += "(import ";
+    quoted(i.path);
+    out += ')';
+  }
+
+  void node(const Declaration& d) { declaration(d); }
+
+  void node(const Task& t) {
+    out += "(task " + t.name.name + " ";
+    block(t.body);
+    out += ')';
+  }
+
+  void node(const Proc& p) {
+    out += "(proc " + p.name.name + " (params";
+    for (const auto& param : p.params) {
+      out += ' ';
+      if (param.default_value) {
+        out += "(" + param.name.name + " ";
+        expr(*param.default_value);
+        out += ')';
+      } else {
+        out += param.name.name;
+      }
+    }
+    out += ") ";
+    block(p.body);
+    out += ')';
+  }
+
+  void node(const Let& l) {
+    out += "(let " + l.name.name + " ";
+    if (l.value) {
+      expr(*l.value);
+    } else {
+      out += "<error>";  // its expression failed to parse
+    }
+    out += ')';
+  }
+
+  void node(const Assign& a) {
+    out += "(assign " + a.target.name + " ";
+    expr(*a.value);
+    out += ')';
+  }
+
+  void node(const For& f) {
+    out += "(for " + f.variable.name + " ";
+    if (f.is_range()) {
+      out += "(.. ";
+      expr(*f.source);
+      out += ' ';
+      expr(*f.range_end);
+      opt("step", f.step);
+      out += ')';
+    } else {
+      expr(*f.source);
+    }
+    out += ' ';
+    block(f.body);
+    out += ')';
+  }
+
+  void node(const If& i) {
+    out += "(if";
+    for (const auto& b : i.branches) {
+      out += " (branch ";
+      expr(*b.condition);
+      out += ' ';
+      block(b.body);
+      out += ')';
+    }
+    if (i.else_block) {
+      out += " (else ";
+      block(*i.else_block);
+      out += ')';
+    }
+    out += ')';
+  }
+
+  void node(const Print& p) {
+    out += "(print";
+    for (const auto& v : p.values) {
+      out += ' ';
+      expr(*v);
+    }
+    out += ')';
+  }
+
+  void node(const Expect& e) {
+    out += e.is_approx() ? "(expect~ " : "(expect ";
+    expr(*e.value);
+    if (e.is_approx()) {
+      out += ' ';
+      expr(*e.expected);
+      out += ' ';
+      expr(*e.tolerance);
+    }
+    out += ')';
+  }
+
+  void node(const CallStmt& c) { expr(*c.call); }
+
+  // An instruction, from its parts (ast.hpp's Instruction): "(name part part ...)".
+  template <class T>
+  requires std::is_base_of_v<Instruction, T>
+  void node(const T& instruction) {
+    Printer body;
+    Parts parts{stmt_kind_name(T::static_kind), body};
+    instruction.parts(parts);
+    out += std::string("(") + parts.head + body.out + ")";
+  }
+
+  // What an instruction's parts() writes to: its head, and its parts into `body`.
+  struct Parts {
+    const char* head;
+    Printer& body;
+    Parts& name(const char* n) {
+      head = n;
+      return *this;
+    }
+    Parts& operand(const ExprPtr& e) {
+      body.out += ' ';
+      body.expr(*e);
+      return *this;
+    }
+    Parts& option(const char* label, const ExprPtr& e) {
+      body.opt(label, e);
+      return *this;
+    }
+    Parts& option(const char* label, const ExprPtr& a, const ExprPtr& b) {
+      if (!a) return *this;
+      body.out += std::string(" (") + label + " ";
+      body.expr(*a);
+      body.out += ' ';
+      body.expr(*b);
+      body.out += ')';
+      return *this;
+    }
+    Parts& word(const char* w) {
+      body.out.append(" ").append(w);
+      return *this;
+    }
+  };
 };
 
 }  // namespace
