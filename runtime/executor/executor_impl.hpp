@@ -20,6 +20,7 @@
 #include "solver/coupling/coupled_frame.hpp"
 #include "solver/ergonomics/ergonomics.hpp"
 #include "solver/manikin/manikin.hpp"
+#include "solver/planning/approach_planner.hpp"
 #include "solver/posture/collision_world.hpp"
 #include "solver/posture/posture_solver.hpp"
 
@@ -74,11 +75,18 @@ constexpr double kGuideLever = 0.5;  // m
 // default steps without taking another (1e-3 of a 1 cm step: 10 µm).
 constexpr double kStepCountSlack = 1e-3;
 
-// `support ... at`: the palm's approach ends this far above the support point (m).
+// `support ... at`: the palm's approach ends this far above the support point (m), within this of it.
 constexpr double kSupportHover = 0.05;
+constexpr double kSupportHoverTolerance = 0.005;
 
 // A planned approach (executor/approach.cpp): the grip within this of each guide (m).
 constexpr double kApproachGuideTolerance = 0.01;
+
+// The points of a clip held in one hand that solve_once guides when the clip may leave its path
+// by a tolerance (clip frame: the origin and one lever along x and z).
+inline std::array<Vector3d, 3> clip_axis_points() {
+  return {Vector3d::Zero(), Vector3d(kGuideLever, 0, 0), Vector3d(0, 0, kGuideLever)};
+}
 
 // The gaze cone of `look at`: the point looked at stays within this angle of the eyes' x axis.
 constexpr double kGazeCone = 25.0 * 3.14159265358979323846 / 180.0;
@@ -189,12 +197,17 @@ struct State {
   double path_length = 0.0;
   PathPtr path;
   std::vector<Reach> reaches;
-  // A grasp's planned approach (executor/approach.cpp): where the grip was when the straight reach
-  // was blocked, then its guides frame by frame up to the target; the reach frame (1-based) the
-  // first guide is solved in.
+  // A planned approach (executor/approach.cpp) of a grasp, a move or snap of a held clip, or a
+  // support at a point: where the grip (clip, palm) was when the straight motion was blocked, then
+  // its guides frame by frame up to the target; the frame (1-based) the first guide is solved in.
   std::vector<Vector3d> approach;
   int approach_first = 0;
   bool approach_tried = false;
+  // A planned motion: the clip's orientation where it was blocked and its distance to the target
+  // then (approach_orientation); a planned support: where the palm was.
+  Matrix3d approach_rotation_from = Matrix3d::Identity();
+  double approach_span = 0.0;
+  Vector3d palm_at_block = Vector3d::Zero();
   std::vector<EasingLoad> easing;
   // `support ... at`: the support that becomes active at the last frame, and where the palm started.
   int support_manikin = 0, support_hand = 0;
@@ -350,6 +363,20 @@ struct AssemblyExecutor::Impl {
   // The straight reach was blocked at the current frame: plan an approach round the obstacles
   // (executor/approach.cpp). Empty when planned (st.approach, st.steps), else why not.
   std::string plan_reach(const std::string& direct_failure, std::string& note);
+  // The same for a held clip's move or snap and a palm's support at a point, and the plan of any
+  // of them (`what` the straight motion was: "reach", "motion", ...).
+  std::string plan_motion(const std::string& direct_failure, std::string& note);
+  std::string plan_support(const std::string& direct_failure, std::string& note);
+  std::string plan_hand(const manikin::ManikinModel& model, planning::ApproachProblem& ap, const std::string& what,
+                        const std::string& direct_failure, std::string& note);
+  planning::ApproachProblem approach_problem(std::size_t m, const Step& probe, const Vector3d& from,
+                                             const Vector3d& to);
+  Matrix3d approach_orientation(const Vector3d& point) const;
+  // A planned motion's frame (st.approach from st.approach_first on).
+  Step motion_plan_step() const;
+  // The current frame of a support at a point, and where its approach ends.
+  Step support_step() const;
+  Vector3d support_hover() const { return st.support.point + kSupportHover * st.support.normal.normalized(); }
   std::string begin_motion(const ClipRef& clip, const ExecutionContext& context);
   BeginResult begin_move_along(const MoveAlongOp& k, const ExecutionContext& context);
   BeginResult begin_move_to(const MoveToOp& k, const ExecutionContext& context);
@@ -357,6 +384,7 @@ struct AssemblyExecutor::Impl {
   void motion_steps(std::optional<int> steps);
   // nullopt: the frame failed and is to be tried again with a smaller step.
   std::optional<NextResult> step_motion(Frame& frame, const ExecutionContext& context);
+  void finish_motion_frame(const Step& step, Frame& frame, const ExecutionContext& context);
   BeginResult begin_release(const ReleaseOp& k, const ExecutionContext& context);
   NextResult step_release(Frame& frame);
   BeginResult begin_support(const SupportOp& k, const ExecutionContext& context);

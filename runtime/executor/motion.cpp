@@ -26,6 +26,9 @@ std::string AssemblyExecutor::Impl::begin_motion(const ClipRef& clip, const Exec
   st.path.reset();
   st.snap_force = 0.0;
   st.snap_fixture = -1;
+  st.approach.clear();
+  st.approach_first = 0;
+  st.approach_tried = false;
   return "";
 }
 
@@ -84,7 +87,40 @@ BeginResult AssemblyExecutor::Impl::begin_snap(const SnapOp& k, const ExecutionC
   return {};
 }
 
+// A planned motion's frame (plan_motion): frame approach_first + i guides the clip to
+// st.approach[i + 1] (within the planner's guide tolerance, turned as approach_orientation says),
+// the frame after the last guide puts it at the target. The snap force acts over the last
+// `over` m of the planned path, along its last segment.
+Step AssemblyExecutor::Impl::motion_plan_step() const {
+  Step step;
+  const int k = st.step_index + 1;
+  const std::size_t i = static_cast<std::size_t>(k - st.approach_first) + 1;
+  step.parameter = static_cast<double>(k) / st.steps;
+  step.last = i >= st.approach.size();
+  step.moved = st.moved;
+  const Vector3d p = step.last ? st.to.translation() : st.approach[i];
+  step.clip_target = step.last ? st.to : iso(approach_orientation(p), p);
+  step.tolerance = step.last ? st.tol_to : kApproachGuideTolerance;
+  step.dt = (p - st.approach[std::min(i, st.approach.size()) - 1]).norm() / options.speed;
+  if (st.snap_fixture >= 0) {
+    double remaining = (st.to.translation() - st.approach.back()).norm();
+    for (std::size_t j = i + 1; j < st.approach.size(); ++j) remaining += (st.approach[j] - st.approach[j - 1]).norm();
+    const std::size_t n = st.approach.size();
+    const Vector3d dir = n >= 2 ? Vector3d(st.approach[n - 1] - st.approach[n - 2]).normalized()
+                                : Vector3d(st.to.translation() - st.from.translation()).normalized();
+    if (step.last || remaining < st.snap_over + 1e-12) step.snap_force = -st.snap_force * dir;
+  }
+  return step;
+}
+
 std::optional<NextResult> AssemblyExecutor::Impl::step_motion(Frame& frame, const ExecutionContext& context) {
+  if (!st.approach.empty()) {
+    const Step step = motion_plan_step();
+    NextResult r = solve(step, frame);
+    if (r.kind == NextKind::failed) return r;
+    finish_motion_frame(step, frame, context);
+    return r;
+  }
   // Adaptive step: halve after a large change of the cable force, grow back when it is small.
   Step step;
   const double u = std::min(1.0, st.u + st.du);
@@ -110,6 +146,21 @@ std::optional<NextResult> AssemblyExecutor::Impl::step_motion(Frame& frame, cons
     frame.notes.clear();
     return std::nullopt;
   }
+  if (r.kind == NextKind::failed && !st.path && !st.approach_tried) {
+    // The straight motion of a held clip is blocked here (the hand carrying it into a box over
+    // its rim): plan an approach round the obstacles from this frame on, as a grasp does.
+    st.approach_tried = true;
+    std::string note;
+    const std::string why = plan_motion(r.message, note);
+    if (!why.empty()) return NextResult{NextKind::failed, why};
+    Frame planned = blank_frame(frame);
+    const Step first = motion_plan_step();
+    NextResult r2 = solve(first, planned);
+    planned.notes.push_back(note);
+    frame = std::move(planned);
+    if (r2.kind != NextKind::failed) finish_motion_frame(first, frame, context);
+    return r2;
+  }
   if (r.kind == NextKind::failed) return r;
   double F = 0;
   if (const ClipFrame* cf = frame.clip(*st.moved); cf && cf->wrench) F = norm(cf->wrench->force);
@@ -122,13 +173,18 @@ std::optional<NextResult> AssemblyExecutor::Impl::step_motion(Frame& frame, cons
   }
   st.last_force = F;
   st.u = u;
+  finish_motion_frame(step, frame, context);
+  return r;
+}
+
+// After a solved motion frame: the snap's clip fixed at the last one; the next frame.
+void AssemblyExecutor::Impl::finish_motion_frame(const Step& step, Frame& frame, const ExecutionContext& context) {
   if (step.last && st.snap_fixture >= 0) {
     st.snapped[static_cast<std::size_t>(net(*st.moved))] = st.snap_fixture;
     frame.notes.push_back("clip fixed to fixture " +
                           context.scene.fixtures.at(static_cast<std::size_t>(st.snap_fixture)).name);
   }
   ++st.step_index;
-  return r;
 }
 
 }  // namespace marionette::runtime

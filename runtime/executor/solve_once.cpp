@@ -191,16 +191,15 @@ void AssemblyExecutor::Impl::add_held(std::size_t m, int h, const Step& step, co
   const Isometry3d clip_rt = moved ? step.clip_target : clip_runtime_pose(n);
   const std::size_t holder_count = holders(hold.clip).size();
   const posture::RotationFreedom freedom = freedom_of(hold);
-  // Lever of the axis points: a path tolerance t lets the clip turn by about t / lever, so a long
+  // Lever of the axis points (kGuideLever, clip_axis_points): a path tolerance t lets the clip turn by about t / lever, so a long
   // lever keeps the orientation close to the path's while the position may deviate by t (a
   // short one gave large rotations, over which the linearised cable torque is poor and the
   // fixed point iteration stalls).
-  const double lever = kGuideLever;
   if (moved && step.tolerance > 0 && (holder_count == 1 || step.relax_two_hands) &&
       freedom == posture::RotationFreedom::none) {
     // The clip may deviate from the path by the tolerance: its point and two axis points are guided.
     const Isometry3d g2c = c2g.inverse();
-    for (const Vector3d& o : {Vector3d(0, 0, 0), Vector3d(lever, 0, 0), Vector3d(0, 0, lever)})
+    for (const Vector3d& o : clip_axis_points())
       p.guided_points.push_back({"clip", grip_frame(h), g2c * o, clip_rt * o, step.tolerance});
   } else if (freedom != posture::RotationFreedom::none && freedom != posture::RotationFreedom::free) {
     p.frame_targets.push_back({hand_label(static_cast<int>(m), h), grip_frame(h),

@@ -56,6 +56,9 @@ BeginResult AssemblyExecutor::Impl::begin_support(const SupportOp& k, const Exec
     st.support_hand = h;
     st.kind = OpKind::support;
     st.steps = options.reach_frames;
+    st.approach.clear();
+    st.approach_first = 0;
+    st.approach_tried = false;
     return {};
   }
   st.bodies[m].supports[static_cast<std::size_t>(h)] = sup;
@@ -88,34 +91,66 @@ BeginResult AssemblyExecutor::Impl::begin_foot_support(const SupportOp& k, const
   return {};
 }
 
-NextResult AssemblyExecutor::Impl::step_support(Frame& frame) {
-  const std::size_t m = static_cast<std::size_t>(st.support_manikin);
-  Body& b = st.bodies[m];
-  const manikin::ManikinModel& model = *models[m];
-  if (st.step_index == 0) {
-    manikin::ManikinData data(model);
-    manikin::forward_kinematics(model, data, b.q);
-    st.palm_from =
-        data.frame_position[static_cast<std::size_t>(model.frame_index(palm_frame(st.support_hand)).value())];
-  }
+// The step of the current frame of a support at a point: the approach ends 5 cm above the point
+// (the surface's geometry is an obstacle until the palm bears on it); the last frame puts the palm
+// on the point. A planned approach (approach.cpp) replaces the straight frames from
+// st.approach_first on: one frame per guide, then the hover point, then the support.
+Step AssemblyExecutor::Impl::support_step() const {
   Step step;
   const int k = st.step_index + 1;
   step.parameter = static_cast<double>(k) / st.steps;
   step.last = k >= st.steps;
-  // The approach ends 5 cm above the point (the surface's geometry is an obstacle until the
-  // palm bears on it); the last frame puts the palm on the point.
-  const Vector3d hover = st.support.point + kSupportHover * st.support.normal.normalized();
+  const Vector3d hover = support_hover();
   const double distance = (hover - st.palm_from).norm();
   step.dt = distance / (2.0 * options.speed) / st.steps;
-  if (step.last) {
-    b.supports[static_cast<std::size_t>(st.support_hand)] = st.support;
-  } else {
-    const double u = static_cast<double>(k) / (st.steps - 1);
-    const Vector3d p = (1 - u) * st.palm_from + u * hover;
-    // Within half the distance still to go (round an edge), at least 5 mm.
-    step.palm_guides.push_back({st.support_manikin, st.support_hand, p, std::max(0.005, 0.5 * (1.0 - u) * distance)});
+  if (step.last) return step;
+  if (!st.approach.empty() && k >= st.approach_first) {
+    const std::size_t i = static_cast<std::size_t>(k - st.approach_first) + 1;
+    const Vector3d p = i < st.approach.size() ? st.approach[i] : hover;
+    step.dt = (p - st.approach[std::min(i, st.approach.size()) - 1]).norm() / (2.0 * options.speed);
+    step.palm_guides.push_back({st.support_manikin, st.support_hand, p,
+                                i < st.approach.size() ? kApproachGuideTolerance : kSupportHoverTolerance});
+    return step;
   }
+  const double u = static_cast<double>(k) / (st.steps - 1);
+  const Vector3d p = (1 - u) * st.palm_from + u * hover;
+  // Within half the distance still to go (round an edge), at least 5 mm.
+  step.palm_guides.push_back(
+      {st.support_manikin, st.support_hand, p, std::max(kSupportHoverTolerance, 0.5 * (1.0 - u) * distance)});
+  return step;
+}
+
+NextResult AssemblyExecutor::Impl::step_support(Frame& frame) {
+  const std::size_t m = static_cast<std::size_t>(st.support_manikin);
+  Body& b = st.bodies[m];
+  const manikin::ManikinModel& model = *models[m];
+  const std::size_t palm = static_cast<std::size_t>(model.frame_index(palm_frame(st.support_hand)).value());
+  if (st.step_index == 0) {
+    manikin::ManikinData data(model);
+    manikin::forward_kinematics(model, data, b.q);
+    st.palm_from = data.frame_position[palm];
+  }
+  Step step = support_step();
+  if (step.last) b.supports[static_cast<std::size_t>(st.support_hand)] = st.support;
   NextResult r = solve(step, frame);
+  if (r.kind == NextKind::failed && !step.last && !st.approach_tried) {
+    // The straight approach of the palm is blocked here: plan one round the obstacles from this
+    // frame on (as a grasp does), and solve the frame again on it.
+    st.approach_tried = true;
+    manikin::ManikinData data(model);
+    manikin::forward_kinematics(model, data, b.q);
+    st.palm_at_block = data.frame_position[palm];
+    std::string note;
+    const std::string why = plan_support(r.message, note);
+    if (why.empty()) {
+      frame = blank_frame(frame);
+      step = support_step();
+      r = solve(step, frame);
+      frame.notes.push_back(note);
+    } else {
+      r.message = why;
+    }
+  }
   if (r.kind == NextKind::failed && step.last) b.supports[static_cast<std::size_t>(st.support_hand)].active = false;
   ++st.step_index;
   return r;

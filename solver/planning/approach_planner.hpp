@@ -13,6 +13,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -48,6 +49,10 @@ struct ApproachProblem {
   // The posture problem at the target itself (the grip frame exactly, with its orientation), or
   // none: a path ends at the target only where this solves warm from the last waypoint.
   std::optional<posture::PostureProblem> at_target;
+  // Called with each state's grip point after the planner set guided_points[hand_point]'s guide
+  // there, or empty: other guided points that move with the hand (a held clip's axis points,
+  // carried along with it) are placed by the caller as a function of the point alone.
+  std::function<void(const Eigen::Vector3d& point, posture::PostureProblem& problem)> place;
   posture::PostureStart start;                     // the current posture (its configuration must be set)
   Eigen::Vector3d from = Eigen::Vector3d::Zero();  // m, world: the grip point now
   Eigen::Vector3d to = Eigen::Vector3d::Zero();    // m, world: the target

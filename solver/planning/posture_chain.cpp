@@ -23,6 +23,7 @@ PostureChain::PostureChain(const manikin::ManikinModel& model, const ApproachPro
     : solver_(model),
       problem_(problem.problem),
       at_target_problem_(problem.at_target),
+      place_(problem.place),
       to_(problem.to),
       hand_point_(problem.hand_point),
       start_(problem.start),
@@ -39,6 +40,7 @@ PostureChain::PostureChain(const manikin::ManikinModel& model, const ApproachPro
 std::optional<ChainNode> PostureChain::solve_at(const Eigen::Vector3d& point, const posture::PostureStart& from,
                                                 std::string& failure) {
   problem_.guided_points[hand_point_].guide = point;
+  if (place_) place_(point, problem_);
   return solve(problem_, point, from, failure);
 }
 

@@ -70,6 +70,7 @@ class PostureChain {
   posture::PostureSolver solver_;
   posture::PostureProblem problem_;
   std::optional<posture::PostureProblem> at_target_problem_;
+  std::function<void(const Eigen::Vector3d&, posture::PostureProblem&)> place_;
   Eigen::Vector3d to_;
   std::size_t hand_point_;
   posture::PostureStart start_;

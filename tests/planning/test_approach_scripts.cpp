@@ -4,7 +4,10 @@
 // capsules (the model's, placed by the frame's link poses) are measured against every box of the
 // scene with the closed-form capsule–box distance: each must keep the runtime's 5 mm margin.
 // The box and sill scripts must have planned an approach (the frame note says so) and the hand
-// must have gone above the box's rim; the door script reaches straight and must not plan.
+// must have gone above the box's rim; the door script reaches straight and must not plan. The
+// same for the other hand targets: a held clip moved and snapped into the box over its near wall,
+// a palm supported on a shelf behind its lip (the palm itself bears on the shelf at the end: that
+// one pair is not measured).
 #include <unistd.h>
 
 #include <filesystem>
@@ -66,7 +69,7 @@ struct Measured {
   std::size_t frames = 0;
 };
 
-Measured measure(const std::string& motion) {
+Measured measure(const std::string& motion, const std::string& exempt) {
   const nlohmann::json d = nlohmann::json::parse(motion);
   Measured out;
   const std::string family = d["scene"]["manikins"][0]["model"]["name"].get<std::string>();
@@ -88,6 +91,7 @@ Measured measure(const std::string& motion) {
       if (c.link == hand) out.highest_grip = std::max({out.highest_grip, cap.a.z(), cap.b.z()});
       for (const nlohmann::json& g : d["scene"]["geometry"]) {
         if (g["kind"] != "box") continue;
+        if (c.link == hand && g["name"].get<std::string>() == exempt) continue;
         Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
         pose.linear() = mat(g["rotation"]);
         pose.translation() = vec(g["center"]);
@@ -106,12 +110,12 @@ Measured measure(const std::string& motion) {
 constexpr double kMargin = 0.005;  // m, the runtime's clearance margin (solve_once)
 constexpr double kSlack = 1e-6;    // m, the posture solver's constraint tolerance and the JSON round trip
 
-void check_script(const std::string& script, bool must_plan, double above) {
+void check_script(const std::string& script, bool must_plan, double above, const std::string& exempt = "") {
   const std::string first = run_to_json(script, "a");
   const std::string second = run_to_json(script, "b");
   ASSERT_FALSE(first.empty());
   EXPECT_TRUE(first == second) << script << ": two runs gave different motion files";
-  const Measured m = measure(first);
+  const Measured m = measure(first, exempt);
   EXPECT_GE(m.clearance, kMargin - kSlack) << script << ": " << m.where;
   EXPECT_EQ(m.planned, must_plan) << script;
   if (above > 0) {
@@ -123,6 +127,9 @@ TEST(ApproachScripts, IntoTheBoxFemale5) { check_script("reach_into_box_female5.
 TEST(ApproachScripts, IntoTheBoxMale95) { check_script("reach_into_box_male95.task", true, 1.05); }
 TEST(ApproachScripts, UnderTheSill) { check_script("reach_under_sill.task", true, 0.0); }
 TEST(ApproachScripts, ThroughTheDoorWithoutPlanning) { check_script("reach_through_door.task", false, 0.0); }
+TEST(ApproachScripts, MoveIntoTheBox) { check_script("move_into_box.task", true, 1.05); }
+TEST(ApproachScripts, SnapIntoTheBox) { check_script("snap_into_box.task", true, 1.05); }
+TEST(ApproachScripts, SupportOverTheLip) { check_script("support_over_lip.task", true, 1.0, "shelf"); }
 
 }  // namespace
 }  // namespace marionette::planning
