@@ -424,8 +424,9 @@ struct Grasp final : Stmt {
   static constexpr StmtKind static_kind = StmtKind::grasp;
   ExprPtr clip;
   ExprPtr hand;
-  ExprPtr offset;      // null when absent
-  ExprPtr free_about;  // null when absent; AxisLiteral or expression
+  ExprPtr offset;            // null when absent
+  ExprPtr free_about;        // null when absent; AxisLiteral or expression
+  std::vector<ExprPtr> via;  // `via P, Q, ...`: points the hand passes through in order (empty when absent)
   explicit Grasp(SourceRange r) : Stmt(static_kind, r) {}
 };
 
@@ -446,7 +447,8 @@ struct Move final : Stmt {
   ExprPtr target;          // the path (along) or frame / point (to)
   ExprPtr tolerance_from;  // null when no `tolerance` (then tolerance_to is null too)
   ExprPtr tolerance_to;
-  ExprPtr steps;  // null when absent
+  ExprPtr steps;             // null when absent
+  std::vector<ExprPtr> via;  // `move ... to T via P, Q, ...`: points the clip passes through in order
   explicit Move(SourceRange r) : Stmt(static_kind, r) {}
 };
 

@@ -114,6 +114,17 @@ class Printer {
     out += ')';
   }
 
+  // `via P, Q`: (via P Q), nothing when there are none.
+  void via(const std::vector<ExprPtr>& points) {
+    if (points.empty()) return;
+    out += " (via";
+    for (const ExprPtr& p : points) {
+      out += ' ';
+      expr(*p);
+    }
+    out += ')';
+  }
+
   void block(const Block& b) {
     out += "(block";
     for (const auto& s : b.statements) {
@@ -269,6 +280,7 @@ class Printer {
                    expr(*g.hand);
                    opt("offset", g.offset);
                    opt("free-about", g.free_about);
+                   via(g.via);
                    out += ')';
                  },
                  [&](const Release& r) {
@@ -289,6 +301,7 @@ class Printer {
                      out += ')';
                    }
                    opt("steps", m.steps);
+                   via(m.via);
                    out += ')';
                  },
                  [&](const Support& s) {

@@ -364,6 +364,33 @@ class Formatter {
     }
   }
 
+  // The options of `grasp` in source order (`via` by its first point).
+  void grasp_options(const Grasp& g) {
+    std::vector<const Expr*> options;
+    const Expr* via = g.via.empty() ? nullptr : g.via.front().get();
+    for (const Expr* o : std::initializer_list<const Expr*>{g.offset.get(), g.free_about.get(), via})
+      if (o) options.push_back(o);
+    std::sort(options.begin(), options.end(),
+              [](const Expr* a, const Expr* c) { return a->range.begin < c->range.begin; });
+    for (const Expr* o : options) {
+      if (o == via) {
+        word("via", o->range.begin);
+        separated(g.via);
+        continue;
+      }
+      word(o == g.offset.get() ? "offset" : "free about", o->range.begin);
+      expr(*o);
+    }
+  }
+
+  // `via P, Q` of `move ... to`: before its other options (`before`) when it comes before the first
+  // of them (at `first`) in the source, else after them.
+  void via_points(const std::vector<ExprPtr>& via, bool before, std::uint32_t first) {
+    if (via.empty() || before != (via.front()->range.begin < first)) return;
+    word("via", via.front()->range.begin);
+    separated(via);
+  }
+
   // A keyword in the middle of a statement: one space either side.
   void word(std::string_view w, std::uint32_t offset) {
     space();
@@ -679,19 +706,8 @@ class Formatter {
                    expr(*g.clip);
                    word("with", g.clip->range.end);
                    expr(*g.hand);
-                   // Options in source order.
-                   const Expr* first = g.offset.get();
-                   const Expr* second = g.free_about.get();
-                   if (first && second && second->range.begin < first->range.begin) std::swap(first, second);
-                   for (const Expr* o : {first, second}) {
-                     if (!o) continue;
-                     if (o == g.offset.get()) {
-                       word("offset", o->range.begin);
-                     } else {
-                       word("free about", o->range.begin);
-                     }
-                     expr(*o);
-                   }
+                   // Options in source order (`via` by its first point).
+                   grasp_options(g);
                  },
                  [&](const Release& r) {
                    put("release", b);
@@ -718,6 +734,11 @@ class Formatter {
                      word("steps", m.steps->range.begin);
                      expr(*m.steps);
                    };
+                   const std::uint32_t first = steps_first        ? m.steps->range.begin
+                                               : m.tolerance_from ? m.tolerance_from->range.begin
+                                               : m.steps          ? m.steps->range.begin
+                                                                  : UINT32_MAX;
+                   via_points(m.via, true, first);
                    if (steps_first) {
                      steps();
                      tolerance();
@@ -725,6 +746,7 @@ class Formatter {
                      tolerance();
                      steps();
                    }
+                   via_points(m.via, false, first);
                  },
                  [&](const Support& s) {
                    put("support", b);

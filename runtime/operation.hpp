@@ -6,6 +6,7 @@
 #include <optional>
 #include <string>
 #include <variant>
+#include <vector>
 
 #include "lang/source.hpp"
 #include "runtime/value.hpp"
@@ -17,6 +18,7 @@ struct GraspOp {
   HandRef hand;                   // Hand::both: both hands, each at `offset` (mirrored is the executor's choice)
   Vec3 offset{};                  // m, in the clip's frame; (0, 0, 0) when not written
   std::optional<Vec3> free_axis;  // `free about`: unit axis in the clip's frame the hand may rotate about
+  std::vector<Vec3> via;          // m, world: `via` points the grip passes through in order (one hand only)
 };
 
 struct ReleaseOp {
@@ -44,6 +46,7 @@ struct MoveToOp {
   std::optional<std::uint32_t> fixture;
   std::optional<Tolerance> tolerance;
   std::optional<int> steps;
+  std::vector<Vec3> via;  // m, world: `via` points the clip passes through in order
 };
 
 struct SupportOp {

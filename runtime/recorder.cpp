@@ -57,6 +57,12 @@ void put_vec(json& j, const char* key, const std::optional<Vec3>& v) {
   if (v) j[key] = vec(*v);
 }
 
+json vec_list(const std::vector<Vec3>& vs) {
+  json j = json::array();
+  for (const Vec3& v : vs) j.push_back(vec(v));
+  return j;
+}
+
 json clip_ref(const Scene& scene, const ClipRef& c) {
   json j;
   j["cable"] = c.cable;
@@ -336,6 +342,7 @@ json operation_arguments(const Scene& scene, const Operation& op) {
           j["hand"] = scene.hand_name(k.hand);
           j["offset"] = vec(k.offset);
           put_vec(j, "free_axis", k.free_axis);
+          if (!k.via.empty()) j["via"] = vec_list(k.via);
         } else if constexpr (std::is_same_v<T, ReleaseOp>) {
           j["hand"] = scene.hand_name(k.hand);
         } else if constexpr (std::is_same_v<T, MoveAlongOp>) {
@@ -353,6 +360,7 @@ json operation_arguments(const Scene& scene, const Operation& op) {
           if (k.fixture) j["fixture"] = scene.fixtures.at(*k.fixture).name;
           tol(k.tolerance);
           put(j, "steps", k.steps);
+          if (!k.via.empty()) j["via"] = vec_list(k.via);
         } else if constexpr (std::is_same_v<T, SupportOp>) {
           j["limb"] = scene.entity_name(k.limb);
           j["surface"] = entity_json(scene, k.surface);

@@ -289,6 +289,7 @@ void check_grasp(CheckContext& ctx, const ast::Grasp& g) {
   expect_hand(ctx, g.hand, "grasp ... with", true);
   if (g.offset) expect_value(ctx, g.offset, Expected::point(), "the offset of 'grasp'");
   if (g.free_about) check_direction(ctx, g.free_about.get(), "'free about'");
+  for (const ast::ExprPtr& v : g.via) expect_value(ctx, v, Expected::point(), "a via point of 'grasp'");
   note_grasp(ctx, g.hand.get());
 }
 
@@ -323,6 +324,7 @@ void check_move(CheckContext& ctx, const ast::Move& m) {
     ExprInfo s = expect_value(ctx, m.steps, Expected::number(Dimension::none()), "'steps'");
     check_range(ctx, s, m.steps.get(), Check::step_count, "'steps'");
   }
+  for (const ast::ExprPtr& v : m.via) expect_value(ctx, v, Expected::point(), "a via point of 'move ... to'");
 }
 
 void check_support(CheckContext& ctx, const ast::Support& s) {

@@ -150,6 +150,7 @@ class Parser {
   bool starts_expression(const Token& t) const;
   void unknown_option(const char* instruction, const std::vector<std::string>& options);
   void once(const ast::ExprPtr& slot, const Token& word);
+  void via_points(std::vector<ast::ExprPtr>& via);
   ast::StmtPtr grasp();
   ast::StmtPtr release();
   ast::StmtPtr move();

@@ -402,14 +402,25 @@ void Parser::once(const ast::ExprPtr& slot, const Token& word) {
   if (slot) fail("syntax", range_of(word), "'" + word.text + "' is given twice");
 }
 
+// `via P [, Q ...]` of grasp and move ... to: one or more points, separated by commas.
+void Parser::via_points(std::vector<ast::ExprPtr>& via) {
+  const Token& w = advance();
+  if (!via.empty()) fail("syntax", range_of(w), "'via' is given twice; list every via point after one 'via'");
+  do {
+    via.push_back(operand("a via point (a length vector) after 'via'", {}));
+  } while (accept(TK::comma));
+}
+
 ast::StmtPtr Parser::grasp() {
   const Token& kw = advance();
   auto s = std::make_unique<ast::Grasp>(range_of(kw));
   s->clip = operand("the clip to grasp after 'grasp'", {"with"});
   expect_word("with", "'with' and a hand after the clip");
-  s->hand = operand("a hand after 'with'", {"offset", "free"});
+  s->hand = operand("a hand after 'with'", {"offset", "free", "via"});
   while (true) {
-    if (at_word("offset")) {
+    if (at_word("via")) {
+      via_points(s->via);
+    } else if (at_word("offset")) {
       const Token& w = advance();
       once(s->offset, w);
       s->offset = operand("an offset vector after 'offset'", {});
@@ -419,7 +430,7 @@ ast::StmtPtr Parser::grasp() {
       expect_word("about", "'about' after 'free'");
       s->free_about = direction().e;
     } else {
-      unknown_option("grasp", {"offset", "free"});
+      unknown_option("grasp", {"offset", "free", "via"});
       break;
     }
   }
@@ -446,10 +457,15 @@ ast::StmtPtr Parser::move() {
   } else {
     fail_found("'along' or 'to' after the clip");
   }
-  s->target =
-      operand(s->mode == ast::MoveMode::along ? "a path after 'along'" : "a frame or point after 'to'", {"steps"});
+  s->target = operand(s->mode == ast::MoveMode::along ? "a path after 'along'" : "a frame or point after 'to'",
+                      {"steps", "via"});
   while (true) {
-    if (at(TK::kw_tolerance)) {
+    if (at_word("via")) {
+      if (s->mode == ast::MoveMode::along)
+        fail("syntax", range_of(peek()),
+             "'via' is for 'move ... to'; a path after 'along' gives the whole way already");
+      via_points(s->via);
+    } else if (at(TK::kw_tolerance)) {
       const Token& w = advance();
       once(s->tolerance_from, w);
       s->tolerance_from = operand("the starting tolerance after 'tolerance'", {});
@@ -460,7 +476,7 @@ ast::StmtPtr Parser::move() {
       once(s->steps, w);
       s->steps = operand("a number of steps after 'steps'", {});
     } else {
-      unknown_option("move", {"tolerance", "steps"});
+      unknown_option("move", {"tolerance", "steps", "via"});
       break;
     }
   }

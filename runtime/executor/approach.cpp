@@ -210,6 +210,35 @@ std::string AssemblyExecutor::Impl::plan_motion(const std::string& direct_failur
   return "";
 }
 
+void AssemblyExecutor::Impl::via_approach(const Vector3d& from, const Vector3d& to) {
+  const double resolution = planning::ApproachSettings{}.check_resolution;
+  st.approach.assign(1, from);
+  st.approach_leg.assign(1, 0);
+  std::vector<Vector3d> corners = st.via;
+  corners.push_back(to);
+  for (std::size_t leg = 0; leg < corners.size(); ++leg) {
+    const Vector3d a = st.approach.back(), c = corners[leg];
+    const int n = std::max(1, static_cast<int>(std::ceil((c - a).norm() / resolution - 1e-9)));
+    for (int j = 1; j <= n; ++j) {
+      st.approach.push_back(j == n ? c : Vector3d(a + (static_cast<double>(j) / n) * (c - a)));
+      st.approach_leg.push_back(leg);
+    }
+  }
+  st.approach_first = 1;
+  st.approach_tried = true;  // the user's way: nothing is planned
+}
+
+std::string AssemblyExecutor::Impl::via_failure(int frame, const std::string& why) const {
+  if (st.via.empty() || frame < st.approach_first) return why;
+  const std::size_t i = static_cast<std::size_t>(frame - st.approach_first) + 1;
+  if (i >= st.approach_leg.size() || st.approach_leg[i] >= st.via.size()) return why;
+  const std::size_t leg = st.approach_leg[i];
+  const Vector3d& v = st.via[leg];
+  return "via point " + std::to_string(leg + 1) + " of " + std::to_string(st.via.size()) + ", (" + num(v.x(), 3) +
+         ", " + num(v.y(), 3) + ", " + num(v.z(), 3) + ") m, cannot be reached" +
+         (i + 1 < st.approach_leg.size() && st.approach_leg[i + 1] == leg ? " (on the way to it)" : "") + ": " + why;
+}
+
 // A planned motion's clip orientation at `point`: from the orientation where the straight motion
 // was blocked to the target's, by how much closer to the target the point is (a function of the
 // point alone, so the planner's solves and the runtime's frames agree).

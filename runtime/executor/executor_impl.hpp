@@ -208,6 +208,10 @@ struct State {
   Matrix3d approach_rotation_from = Matrix3d::Identity();
   double approach_span = 0.0;
   Vector3d palm_at_block = Vector3d::Zero();
+  // `via` points of a grasp or move ... to (world): the approach is then through them, not planned;
+  // per guide of st.approach, the via point it leads to (via.size(): the target).
+  std::vector<Vector3d> via;
+  std::vector<std::size_t> approach_leg;
   std::vector<EasingLoad> easing;
   // `support ... at`: the support that becomes active at the last frame, and where the palm started.
   int support_manikin = 0, support_hand = 0;
@@ -372,6 +376,10 @@ struct AssemblyExecutor::Impl {
   planning::ApproachProblem approach_problem(std::size_t m, const Step& probe, const Vector3d& from,
                                              const Vector3d& to);
   Matrix3d approach_orientation(const Vector3d& point) const;
+  // st.approach through st.via from `from` to `to` (guides at most the planner's check resolution
+  // apart), and a failed guide's message: which via point could not be reached.
+  void via_approach(const Vector3d& from, const Vector3d& to);
+  std::string via_failure(int frame, const std::string& why) const;
   // A planned motion's frame (st.approach from st.approach_first on).
   Step motion_plan_step() const;
   // The current frame of a support at a point, and where its approach ends.

@@ -29,6 +29,7 @@ std::string AssemblyExecutor::Impl::begin_motion(const ClipRef& clip, const Exec
   st.approach.clear();
   st.approach_first = 0;
   st.approach_tried = false;
+  st.via.clear();
   return "";
 }
 
@@ -70,6 +71,15 @@ BeginResult AssemblyExecutor::Impl::begin_move_to(const MoveToOp& k, const Execu
   st.tol_to = tol.to;
   st.path_length = (st.to.translation() - st.from.translation()).norm();
   motion_steps(k.steps);
+  if (!k.via.empty()) {
+    // `via`: the clip guided through the points in order (each within the planner's guide
+    // tolerance, turned as approach_orientation says), then to the target.
+    for (const Vec3& v : k.via) st.via.push_back(ev(v));
+    via_approach(st.from.translation(), st.to.translation());
+    st.approach_rotation_from = st.from.linear();
+    st.approach_span = st.path_length;
+    st.steps = static_cast<int>(st.approach.size()) - 1 + 1;
+  }
   return {};
 }
 
@@ -117,7 +127,10 @@ std::optional<NextResult> AssemblyExecutor::Impl::step_motion(Frame& frame, cons
   if (!st.approach.empty()) {
     const Step step = motion_plan_step();
     NextResult r = solve(step, frame);
-    if (r.kind == NextKind::failed) return r;
+    if (r.kind == NextKind::failed) {
+      r.message = via_failure(st.step_index + 1, r.message);
+      return r;
+    }
     finish_motion_frame(step, frame, context);
     return r;
   }

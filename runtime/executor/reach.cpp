@@ -37,6 +37,8 @@ BeginResult AssemblyExecutor::Impl::begin_grasp(const GraspOp& k, const Executio
     r.hold.grip = grip_in_clip(h);
     st.reaches.push_back(r);
   }
+  st.via.clear();
+  for (const Vec3& v : k.via) st.via.push_back(ev(v));
   st.kind = OpKind::reach;
   st.steps = options.reach_frames;
   st.approach.clear();
@@ -57,6 +59,11 @@ void AssemblyExecutor::Impl::start_reach() {
     reach.to = clip_runtime_pose(net(reach.hold.clip)) * clip_to_grip(reach.hold);
     b.hands[static_cast<std::size_t>(reach.hand)].active = false;
     b.supports[static_cast<std::size_t>(reach.hand)].active = false;
+  }
+  if (!st.via.empty() && st.reaches.size() == 1) {
+    // `via`: the grip guided through the points in order, then at the clip, then the lock.
+    via_approach(st.reaches.front().from.translation(), st.reaches.front().to.translation());
+    st.steps = static_cast<int>(st.approach.size()) - 1 + 2;
   }
 }
 
@@ -144,6 +151,7 @@ NextResult AssemblyExecutor::Impl::step_reach(Frame& frame, const ExecutionConte
     }
   }
   if (r.kind == NextKind::failed) {
+    r.message = via_failure(k, r.message);
     // Say who reaches for what and how far the reach got (the solver's reason follows).
     std::string who;
     for (const Reach& reach : st.reaches) who += (who.empty() ? "" : " and ") + hand_label(reach.manikin, reach.hand);

@@ -56,6 +56,9 @@ OperationKind grasp_op(Eval& ev, const ast::Grasp& g) {
   k.hand = ev.eval_hand(*g.hand, "grasp ... with", true);
   if (g.offset) k.offset = ev.eval_point(*g.offset, "the offset of 'grasp'");
   if (g.free_about) k.free_axis = ev.eval_direction(*g.free_about, "'free about'");
+  for (const ast::ExprPtr& v : g.via) k.via.push_back(ev.eval_point(*v, "a via point of 'grasp'"));
+  if (!k.via.empty() && k.hand.hand == Hand::both)
+    ev.fail(g.via.front()->range, "via points are for one hand: grasp with one hand, then the other");
   for (const HandRef& h : hands_of(k.hand)) {
     const HandState& hs = ss.manikins.at(h.manikin).hand(h.hand);
     if (hs.holding && !(*hs.holding == k.clip))
@@ -100,6 +103,7 @@ OperationKind move_op(Eval& ev, const OpChecks& x, const ast::Move& m) {
     k.clip = clip;
     k.tolerance = tol;
     k.steps = n;
+    for (const ast::ExprPtr& v : m.via) k.via.push_back(ev.eval_point(*v, "a via point of 'move ... to'"));
     if (const auto* p = target.get_if<Pose>()) {
       k.position = p->position;
       k.orientation = p->rotation;

@@ -130,6 +130,20 @@ TEST(Checker, WrongTypes) {
   EXPECT_NE(r.text().find("snap ... into expects a fixture, found a clip 'hose.base'"), std::string::npos) << r.text();
 }
 
+TEST(Checker, ViaPointsAreLengthVectors) {
+  auto r = scene("task t {\n  grasp hose.handle with right_hand via \"up\"\n}\n");
+  EXPECT_DIAG(r, "type-mismatch", "a via point of 'grasp' expects a vector of length (m), found a string", 15, 41);
+  auto m = scene(
+      "task t {\n  grasp hose.handle with right_hand\n  move hose.handle to socket via (0, 0.3, 1.2) m, 2 N\n}\n");
+  EXPECT_EQ(m.count("dimension-mismatch") + m.count("type-mismatch"), 1u) << m.text();
+  EXPECT_NE(m.text().find("a via point of 'move ... to'"), std::string::npos) << m.text();
+  EXPECT_EQ(scene("task t {\n  grasp hose.handle with right_hand via (0, 0.3, 1.3) m, (0, 0.25, 1.2) m\n  move "
+                  "hose.handle to socket via (0, 0.5, 1.2) m\n}\n")
+                .all()
+                .size(),
+            0u);
+}
+
 TEST(Checker, StringWhereNumberExpected) {
   auto r = scene("box b center (0, 0, 0) m size \"big\"\n");
   EXPECT_DIAG(r, "type-mismatch", "property 'size' expects a vector of length (m), found a string", 14, 31);

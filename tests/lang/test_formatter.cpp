@@ -345,6 +345,12 @@ TEST(Formatter, InstructionOptionsKeepTheirOrder) {
       "task t {\n  move c to f steps 3 tolerance 1 mm -> 0.1 mm\n  grasp c with h free about +x offset v\n}\n");
 }
 
+TEST(Formatter, ViaPointsKeepTheirPlace) {
+  EXPECT_EQ(fmt("task t {\n  grasp c with h via (0,0.3,1.2) m,p offset v\n  move c to f via p ,q steps 3\n}\n").text,
+            "task t {\n  grasp c with h via (0, 0.3, 1.2) m, p offset v\n  move c to f via p, q steps 3\n}\n");
+  EXPECT_EQ(fmt("task t {\n  move c to f steps 3 via p\n}\n").text, "task t {\n  move c to f steps 3 via p\n}\n");
+}
+
 TEST(Formatter, SyntaxErrorsLeaveTheInputUnchanged) {
   const std::string broken = "let x = (1, 2\n  task t {\n";
   const Formatted f = fmt(broken);

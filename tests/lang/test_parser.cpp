@@ -221,6 +221,11 @@ TEST(Parser, EveryInstruction) {
             "(grasp (. h c) (. op right_hand) (offset (vec (num 0) (num 0) (num 1) cm)) (free-about +z))");
   EXPECT_EQ(in_task("grasp h.c with right_hand free about axis_of(h.c)"),
             "(grasp (. h c) right_hand (free-about (call axis_of (. h c))))");
+  EXPECT_EQ(in_task("grasp h.c with right_hand via (0, 0.3, 1.2) m"),
+            "(grasp (. h c) right_hand (via (vec (num 0) (num 0.3) (num 1.2) m)))");
+  EXPECT_EQ(in_task("grasp h.c with right_hand offset v via p, q"), "(grasp (. h c) right_hand (offset v) (via p q))");
+  EXPECT_EQ(in_task("move h.c to socket via (0, 1, 1) m, p tolerance 5 mm -> 1 mm"),
+            "(move-to (. h c) socket (tolerance (num 5 mm) (num 1 mm)) (via (vec (num 0) (num 1) (num 1) m) p))");
   EXPECT_EQ(in_task("release both_hands"), "(release both_hands)");
   EXPECT_EQ(in_task("move h.c to socket_frame"), "(move-to (. h c) socket_frame)");
   EXPECT_EQ(in_task("move h.c to (0, 1, 1) m steps 20 tolerance 5 mm -> 1 mm"),
@@ -801,6 +806,13 @@ TEST(ParserErrors, InstructionOptions) {
               ElementsAre("2:20 syntax: unknown option 'ofset' for 'grasp'; did you mean 'offset'?"));
   EXPECT_THAT(errs("task t {\n  grasp a.b with h offset v offset w\n}"),
               ElementsAre("2:29 syntax: 'offset' is given twice"));
+  EXPECT_THAT(errs("task t {\n  grasp a.b with h via p via q\n}"),
+              ElementsAre("2:26 syntax: 'via' is given twice; list every via point after one 'via'"));
+  EXPECT_THAT(errs("task t {\n  move a.b along p via q\n}"),
+              ElementsAre("2:20 syntax: 'via' is for 'move ... to'; a path after 'along' gives the whole way already"));
+  EXPECT_THAT(
+      errs("task t {\n  grasp a.b with h via\n}"),
+      ElementsAre("2:23 syntax: expected a via point (a length vector) after 'via', found the end of the line"));
   EXPECT_THAT(errs("task t {\n  move a.b along p tolerance 3 mm 1 mm\n}"),
               ElementsAre("2:35 syntax: expected '->' and the final tolerance (tolerance FROM -> TO), found '1'"));
   EXPECT_THAT(errs("task t {\n  move a.b p\n}"),

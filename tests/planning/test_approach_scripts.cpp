@@ -127,6 +127,35 @@ TEST(ApproachScripts, IntoTheBoxFemale5) { check_script("reach_into_box_female5.
 TEST(ApproachScripts, IntoTheBoxMale95) { check_script("reach_into_box_male95.task", true, 1.05); }
 TEST(ApproachScripts, UnderTheSill) { check_script("reach_under_sill.task", true, 0.0); }
 TEST(ApproachScripts, ThroughTheDoorWithoutPlanning) { check_script("reach_through_door.task", false, 0.0); }
+// `via` points: the way dictated, nothing planned; the moved plug passes within the guide tolerance
+// (1 cm) of each of the move's via points, in order.
+TEST(ApproachScripts, ViaPoints) {
+  const std::string first = run_to_json("move_via.task", "a");
+  const std::string second = run_to_json("move_via.task", "b");
+  ASSERT_FALSE(first.empty());
+  EXPECT_TRUE(first == second) << "two runs gave different motion files";
+  const Measured m = measure(first, "");
+  EXPECT_GE(m.clearance, kMargin - kSlack) << m.where;
+  EXPECT_FALSE(m.planned);
+  const nlohmann::json d = nlohmann::json::parse(first);
+  std::size_t after = 0;  // the frame index from which the next via point is looked for
+  for (const Vector3d& via : {Vector3d(0.30, -0.20, 1.15), Vector3d(0.05, -0.05, 1.20)}) {
+    double best = std::numeric_limits<double>::infinity();
+    std::size_t at = after;
+    for (std::size_t i = after; i < d["frames"].size(); ++i)
+      for (const nlohmann::json& c : d["frames"][i]["clips"])
+        if (c["name"] == "lead.plug") {
+          const double dist = (vec(c["pose"]["position"]) - via).norm();
+          if (dist < best) {
+            best = dist;
+            at = i;
+          }
+        }
+    EXPECT_LE(best, 0.01 + kSlack) << via.transpose();
+    after = at + 1;
+  }
+}
+
 TEST(ApproachScripts, MoveIntoTheBox) { check_script("move_into_box.task", true, 1.05); }
 TEST(ApproachScripts, SnapIntoTheBox) { check_script("snap_into_box.task", true, 1.05); }
 TEST(ApproachScripts, SupportOverTheLip) { check_script("support_over_lip.task", true, 1.0, "shelf"); }
