@@ -3,8 +3,10 @@
 // chain of solves from the start (docs/planning.md).
 #include "solver/planning/approach_planner.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
 #include <map>
 #include <memory>
@@ -19,6 +21,7 @@
 #include <ompl/geometric/PathGeometric.h>
 #include <ompl/geometric/PathSimplifier.h>
 #include <ompl/geometric/planners/rrt/RRT.h>
+#include <ompl/geometric/planners/rrt/RRTConnect.h>
 #include <ompl/util/Console.h>
 #include <ompl/util/RandomNumbers.h>
 
@@ -83,6 +86,13 @@ class SeededRRT final : public og::RRT {
   std::size_t tree_size() const { return nn_ ? nn_->size() : 0; }
 };
 
+class SeededRRTConnect final : public og::RRTConnect {
+ public:
+  SeededRRTConnect(const ob::SpaceInformationPtr& si, std::uint32_t seed) : og::RRTConnect(si) {
+    rng_.setLocalSeed(seed);
+  }
+};
+
 class SeededSimplifier final : public og::PathSimplifier {
  public:
   SeededSimplifier(const ob::SpaceInformationPtr& si, std::uint32_t seed) : og::PathSimplifier(si) {
@@ -144,6 +154,96 @@ class ChainValidator final : public ob::MotionValidator {
   Vector3d target_;
   int budget_;
 };
+
+// The first pass's motions: the grip's sphere swept clear of every obstacle, of the first pass's
+// radius away from the start and the target and shrinking to the hand's own radius near them (the
+// target may lie near a surface, a clip in a box; a blocked motion starts next to the obstacle):
+// the radius is the segment's distance from the nearer of the two, within those two radii.
+class SphereValidator final : public ob::MotionValidator {
+ public:
+  SphereValidator(const ob::SpaceInformationPtr& si, const PostureChain& chain, const Vector3d& start,
+                  const Vector3d& target, double radius, double hand_radius, int& motions)
+      : ob::MotionValidator(si),
+        chain_(chain),
+        start_(start),
+        target_(target),
+        radius_(radius),
+        hand_radius_(hand_radius),
+        motions_(motions) {}
+  bool checkMotion(const ob::State* s1, const ob::State* s2) const override {
+    ++motions_;
+    const Vector3d a = point_of(s1), b = point_of(s2);
+    const double near = std::min(distance(a, b, start_), distance(a, b, target_));
+    return chain_.segment_clear(a, b, std::clamp(near, hand_radius_, std::max(radius_, hand_radius_)));
+  }
+  bool checkMotion(const ob::State* s1, const ob::State* s2, std::pair<ob::State*, double>& last) const override {
+    last.second = 0.0;
+    return checkMotion(s1, s2);
+  }
+
+ private:
+  // From point p to the segment a-b.
+  static double distance(const Vector3d& a, const Vector3d& b, const Vector3d& p) {
+    const Vector3d ab = b - a;
+    const double u = ab.squaredNorm() > 0 ? std::clamp((p - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 0.0;
+    return (a + u * ab - p).norm();
+  }
+  const PostureChain& chain_;
+  Vector3d start_, target_;
+  double radius_, hand_radius_;
+  int& motions_;
+};
+
+// The space of the search with the motions `validator` gives it, and the problem from the grip's
+// start to its target.
+std::pair<ob::SpaceInformationPtr, ob::ProblemDefinitionPtr> search_problem(
+    const ob::StateSpacePtr& space,
+    const std::function<ob::MotionValidatorPtr(const ob::SpaceInformationPtr&)>& validator,
+    const ApproachProblem& problem, const ApproachSettings& settings) {
+  auto si = std::make_shared<ob::SpaceInformation>(space);
+  ob::SpaceInformation* raw = si.get();
+  si->setStateValidityChecker([raw](const ob::State* s) { return raw->satisfiesBounds(s); });
+  si->setMotionValidator(validator(si));
+  si->setup();
+  ob::ScopedState<> from(space), to(space);
+  set_point(from.get(), problem.from);
+  set_point(to.get(), problem.to);
+  auto pdef = std::make_shared<ob::ProblemDefinition>(si);
+  pdef->setStartAndGoalStates(from, to, settings.goal_tolerance);
+  return {si, pdef};
+}
+
+// The first pass: a path of the grip's sphere alone (RRT-Connect, no posture: the path does not
+// need the postures of its states), shortened by reduceVertices; empty when none was found within
+// its budget of motion checks.
+std::vector<Vector3d> sphere_path(const PostureChain& chain, const ob::StateSpacePtr& space,
+                                  const ApproachProblem& problem, const ApproachSettings& settings) {
+  int motions = 0;
+  const auto [si, pdef] = search_problem(
+      space,
+      [&](const ob::SpaceInformationPtr& s) -> ob::MotionValidatorPtr {
+        return std::make_shared<SphereValidator>(s, chain, problem.from, problem.to, settings.sphere_first_radius,
+                                                 settings.hand_radius, motions);
+      },
+      problem, settings);
+  auto planner = std::make_shared<SeededRRTConnect>(si, settings.seed + 3);
+  planner->setRange(settings.range);
+  planner->setProblemDefinition(pdef);
+  planner->setNearestNeighbors<ompl::NearestNeighborsLinear>();
+  planner->setup();
+  const int budget = settings.sphere_first_motions;
+  planner->solve(ob::PlannerTerminationCondition([&motions, budget] { return motions >= budget; }));
+  std::vector<Vector3d> out;
+  if (!pdef->hasExactSolution()) return out;
+  auto& path = static_cast<og::PathGeometric&>(*pdef->getSolutionPath());
+  // Shortened as far as the sphere allows: every check is a few capsule distances.
+  SeededSimplifier simplifier(si, settings.seed + 4);
+  for (int round = 0; round < 8; ++round)
+    if (!simplifier.reduceVertices(path) && !simplifier.shortcutPath(path)) break;
+  simplifier.reduceVertices(path);
+  for (std::size_t i = 0; i < path.getStateCount(); ++i) out.push_back(point_of(path.getState(i)));
+  return out;
+}
 
 // The chain of solves through `points` from the start node: the waypoints, or nullopt when a
 // segment fails (`failure` then says why).
@@ -236,17 +336,27 @@ ApproachPlan plan_approach(const manikin::ManikinModel& model, const ApproachPro
   const std::uint32_t seed = settings.seed;
   space->setStateSamplerAllocator(
       [seed](const ob::StateSpace* s) -> ob::StateSamplerPtr { return std::make_shared<SeededSampler>(s, seed); });
-  auto si = std::make_shared<ob::SpaceInformation>(space);
-  si->setStateValidityChecker([&si](const ob::State* s) { return si->satisfiesBounds(s); });
+  if (settings.sphere_first_radius > 0) {
+    // The first pass: the sphere's path, checked as the final path is. Its solves stay in the
+    // chain's memory, so a search that follows reuses them.
+    const std::vector<Vector3d> first = sphere_path(chain, space, problem, settings);
+    if (first.size() >= 2 && first.front() == problem.from && first.back() == problem.to) {
+      std::optional<std::vector<ApproachWaypoint>> w = check_path(chain, *start, first, failure);
+      if (w) {
+        plan.posture_solves = chain.solves();
+        plan.raw_length = polyline_length(first);
+        finish_found(plan, std::move(*w));
+        return plan;
+      }
+    }
+  }
   SearchLog log;
-  si->setMotionValidator(std::make_shared<ChainValidator>(si, chain, log, problem.to, settings.max_posture_solves));
-  si->setup();
-
-  ob::ScopedState<> from(space), to(space);
-  set_point(from.get(), problem.from);
-  set_point(to.get(), problem.to);
-  auto pdef = std::make_shared<ob::ProblemDefinition>(si);
-  pdef->setStartAndGoalStates(from, to, settings.goal_tolerance);
+  const auto [si, pdef] = search_problem(
+      space,
+      [&](const ob::SpaceInformationPtr& s) -> ob::MotionValidatorPtr {
+        return std::make_shared<ChainValidator>(s, chain, log, problem.to, settings.max_posture_solves);
+      },
+      problem, settings);
   auto rrt = std::make_shared<SeededRRT>(si, seed + 1);
   rrt->setRange(settings.range);
   rrt->setGoalBias(settings.goal_bias);

@@ -39,6 +39,11 @@ struct ApproachSettings {
   int max_motion_checks = 5000;    // and motion checks (most are refused by the sphere test without a solve)
   std::uint32_t seed = 20;         // RRT's, the sampler's and the simplifier's random numbers
   bool simplify = true;            // OMPL's reduceVertices on the found path, then checked again
+  // First pass (0: none): a path of the grip's sphere alone of this radius (m; the last segment
+  // into the target with hand_radius), found and shortened with no posture solve, then checked as
+  // one chain of solves; only when that fails does the search with solves run.
+  double sphere_first_radius = 0.10;
+  int sphere_first_motions = 3000;  // its budget of motion checks (each a few capsule distances)
 };
 
 struct ApproachProblem {

@@ -37,20 +37,32 @@ PostureChain::PostureChain(const manikin::ManikinModel& model, const ApproachPro
         at_target_.push_back(id);
 }
 
-std::optional<ChainNode> PostureChain::solve_at(const Eigen::Vector3d& point, const posture::PostureStart& from,
+std::optional<ChainNode> PostureChain::solve_at(const Eigen::Vector3d& point, const ChainNode& from,
                                                 std::string& failure) {
   problem_.guided_points[hand_point_].guide = point;
   if (place_) place_(point, problem_);
-  return solve(problem_, point, from, failure);
+  return solve(problem_, false, point, from, failure);
 }
 
-std::optional<ChainNode> PostureChain::solve(posture::PostureProblem& problem, const Eigen::Vector3d& point,
-                                             const posture::PostureStart& from, std::string& failure) {
+std::optional<ChainNode> PostureChain::solve(posture::PostureProblem& problem, bool at_target,
+                                             const Eigen::Vector3d& point, const ChainNode& from,
+                                             std::string& failure) {
+  // The solver is deterministic: the same problem from the same posture gives the same result.
+  // The final check walks the search's own edges again (the same points from the same nodes), and
+  // takes their solves from here.
+  const auto key =
+      std::make_tuple(from.id, std::array<double, 3>{point.x(), point.y(), point.z()}, at_target, explain_);
+  if (const auto it = solved_.find(key); it != solved_.end()) {
+    if (!it->second.node) failure = it->second.failure;
+    return it->second.node;
+  }
   ++solves_;
-  const posture::PostureResult r = solver_.solve(problem, from);
+  const posture::PostureResult r = solver_.solve(problem, from.warm);
+  Solved& s = solved_[key];
   if (!r.ok()) {
     failure = std::string(posture::status_name(r.status)) + ": " + r.message;
     for (const posture::Infeasibility& inf : r.infeasibility) failure += "; " + inf.explanation;
+    s.failure = failure;
     return std::nullopt;
   }
   ChainNode n;
@@ -58,6 +70,8 @@ std::optional<ChainNode> PostureChain::solve(posture::PostureProblem& problem, c
   n.warm = posture::warm_start(r);
   n.warm.previous_configuration = r.configuration;
   n.clearance = smallest_clearance(r, &n.nearest);
+  n.id = next_id_++;
+  s.node = n;
   return n;
 }
 
@@ -75,6 +89,7 @@ std::optional<ChainNode> PostureChain::start(std::string& failure) const {
 }
 
 void PostureChain::set_mode(EdgeMode mode) {
+  explain_ = mode == EdgeMode::explain;
   for (posture::PostureProblem* p : {&problem_, at_target_problem_ ? &*at_target_problem_ : nullptr}) {
     if (!p) continue;
     p->settings.explain_infeasibility = mode == EdgeMode::explain;
@@ -91,7 +106,7 @@ EdgeResult PostureChain::edge(const ChainNode& a, const Eigen::Vector3d& b, Edge
   for (int i = 1; i <= n; ++i) {
     const double u = static_cast<double>(i) / n;
     const Eigen::Vector3d p = i == n ? b : Eigen::Vector3d(a.point + u * (b - a.point));
-    std::optional<ChainNode> next = solve_at(p, out.last.warm, out.failure);
+    std::optional<ChainNode> next = solve_at(p, out.last, out.failure);
     if (!next) return out;
     out.last = std::move(*next);
     out.fraction = u;
@@ -99,7 +114,7 @@ EdgeResult PostureChain::edge(const ChainNode& a, const Eigen::Vector3d& b, Edge
   if (at_target_problem_ && b == to_) {
     // The grip frame exactly at the target: the node keeps the guided posture (the path's) when
     // this solves, but the edge fails when it does not.
-    std::optional<ChainNode> exact = solve(*at_target_problem_, b, out.last.warm, out.failure);
+    std::optional<ChainNode> exact = solve(*at_target_problem_, true, b, out.last, out.failure);
     if (!exact) {
       out.fraction = std::min(out.fraction, 1.0 - 1e-9);
       if (out.failure.empty()) out.failure = "the grip frame at the target";
@@ -109,9 +124,9 @@ EdgeResult PostureChain::edge(const ChainNode& a, const Eigen::Vector3d& b, Edge
   return out;
 }
 
-bool PostureChain::segment_clear(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
+bool PostureChain::segment_clear(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius) const {
   if (!problem_.world) return true;
-  const posture::LinkCapsule swept{a, b, settings_.hand_radius};
+  const posture::LinkCapsule swept{a, b, radius};
   for (posture::ObstacleId id = 0; id < problem_.world->size(); ++id)
     if (std::find(at_target_.begin(), at_target_.end(), id) == at_target_.end() &&
         problem_.world->distance(swept, id).distance < 0.0)

@@ -4,9 +4,11 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <map>
 #include <optional>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <Eigen/Core>
@@ -20,6 +22,9 @@ namespace marionette::planning::detail {
 struct ChainNode {
   Eigen::Vector3d point = Eigen::Vector3d::Zero();
   posture::PostureStart warm;  // the solved posture as the start of the next solve
+  // Which solve gave `warm` (0: the start posture): a solve from the same node to the same point
+  // with the same problem is the same solve, remembered rather than repeated.
+  std::uint64_t id = 0;
   double clearance = 0.0;
   std::string nearest;
 };
@@ -52,7 +57,12 @@ class PostureChain {
   EdgeResult edge(const ChainNode& a, const Eigen::Vector3d& b, EdgeMode mode = EdgeMode::search);
   // Cheap test before any solve: the grip point's sphere (hand_radius) swept from a to b clear of
   // every obstacle.
-  bool segment_clear(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const;
+  bool segment_clear(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
+    return segment_clear(a, b, settings_.hand_radius);
+  }
+  // The same with a sphere of `radius` (the obstacles the target's own hand_radius sphere touches
+  // are left out whatever the radius).
+  bool segment_clear(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius) const;
 
   int solves() const { return solves_; }
 
@@ -61,11 +71,10 @@ class PostureChain {
   const ChainNode* find(const Eigen::Vector3d& point) const;
 
  private:
-  std::optional<ChainNode> solve_at(const Eigen::Vector3d& point, const posture::PostureStart& from,
-                                    std::string& failure);
+  std::optional<ChainNode> solve_at(const Eigen::Vector3d& point, const ChainNode& from, std::string& failure);
   void set_mode(EdgeMode mode);
-  std::optional<ChainNode> solve(posture::PostureProblem& problem, const Eigen::Vector3d& point,
-                                 const posture::PostureStart& from, std::string& failure);
+  std::optional<ChainNode> solve(posture::PostureProblem& problem, bool at_target, const Eigen::Vector3d& point,
+                                 const ChainNode& from, std::string& failure);
 
   posture::PostureSolver solver_;
   posture::PostureProblem problem_;
@@ -77,6 +86,14 @@ class PostureChain {
   Eigen::Vector3d from_;
   ApproachSettings settings_;
   int solves_ = 0;
+  std::uint64_t next_id_ = 1;
+  bool explain_ = false;
+  // Every solve by (start node, point, at the target, explained): its node, or its failure.
+  struct Solved {
+    std::optional<ChainNode> node;
+    std::string failure;
+  };
+  std::map<std::tuple<std::uint64_t, std::array<double, 3>, bool, bool>, Solved> solved_;
   std::map<std::array<double, 3>, ChainNode> nodes_;
   std::vector<posture::ObstacleId> at_target_;  // obstacles the target's sphere touches
 };

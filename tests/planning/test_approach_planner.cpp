@@ -38,10 +38,12 @@ TEST(ApproachPlanner, StraightSolveIsStuckAtTheNearWall) {
   EXPECT_FALSE(solver.solve(p, c.problem.start).ok());
 }
 
-TEST(ApproachPlanner, IntoAnOpenBoxEveryWaypointSolvedBalancedAndClear) {
+// Both ways of finding it: the sphere's path checked as one chain (the first pass, the default),
+// and the search with posture solves alone (sphere_first_radius = 0: what runs when the first
+// pass's path does not solve).
+void into_the_box(const ApproachSettings& s) {
   BoxCase c;
   make_case(c, kInTheBox);
-  const ApproachSettings s;
   const ApproachPlan plan = plan_approach(pt::default_manikin(), c.problem, s);
   ASSERT_TRUE(plan.found) << plan.message;
   ASSERT_GE(plan.waypoints.size(), 3u);  // not the straight line: at least one corner
@@ -79,6 +81,24 @@ TEST(ApproachPlanner, IntoAnOpenBoxEveryWaypointSolvedBalancedAndClear) {
   }
 }
 
+TEST(ApproachPlanner, IntoAnOpenBoxEveryWaypointSolvedBalancedAndClear) {
+  const ApproachSettings s;
+  into_the_box(s);
+  // The first pass found it: no tree was grown, and only the check's solves were spent (a chain
+  // every 5 cm along a path of 1–2 m; the search spent 153 on this box).
+  BoxCase c;
+  make_case(c, kInTheBox);
+  const ApproachPlan plan = plan_approach(pt::default_manikin(), c.problem, s);
+  EXPECT_EQ(plan.tree_states, 0);
+  EXPECT_LE(plan.posture_solves, 60);
+}
+
+TEST(ApproachPlanner, IntoAnOpenBoxBySearchAlone) {
+  ApproachSettings s;
+  s.sphere_first_radius = 0.0;
+  into_the_box(s);
+}
+
 TEST(ApproachPlanner, SameProblemSamePlanBitForBit) {
   BoxCase a, b;
   make_case(a, kInTheBox);
@@ -99,6 +119,7 @@ TEST(ApproachPlanner, TooSmallABudgetNamesTheClosestApproachAndTheObstacle) {
   make_case(c, kInTheBox);
   ApproachSettings s;
   s.max_posture_solves = 4;
+  s.sphere_first_radius = 0.0;  // the search's budget (the first pass's path would solve)
   const ApproachPlan plan = plan_approach(pt::default_manikin(), c.problem, s);
   ASSERT_FALSE(plan.found);
   EXPECT_GT(plan.closest_distance, 0.05);
