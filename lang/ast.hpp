@@ -413,8 +413,8 @@ struct CallStmt final : Stmt {
 // An instruction: a statement that runs as an operation (runtime/sequencer.cpp), allowed only inside a
 // task or proc. Each instruction's node derives from Instruction and lists what it is made of, for
 // the AST dump (lang/ast_printer.cpp), in `void parts(auto& p) const`:
-// p.operand(e) an operand, p.option(label, e) and p.option(label, a, b) an option dumped as
-// "(label e)" / "(label a b)" when written, p.word(w) a word, p.name(n) the dump's head instead of the
+// p.operand(e) an operand, p.option(label, e), p.option(label, a, b) and p.option(label, list) an
+// option dumped as "(label e)" / "(label a b)" / "(label e1 e2 ...)" when written, p.word(w) a word, p.name(n) the dump's head instead of the
 // statement's name. The dump is "(name part part ...)".
 struct Instruction : Stmt {
   using Stmt::Stmt;
@@ -425,10 +425,13 @@ struct Grasp final : Instruction {
   static constexpr StmtKind static_kind = StmtKind::grasp;
   ExprPtr clip;
   ExprPtr hand;
-  ExprPtr offset;      // null when absent
-  ExprPtr free_about;  // null when absent; AxisLiteral or expression
+  ExprPtr offset;            // null when absent
+  ExprPtr free_about;        // null when absent; AxisLiteral or expression
+  std::vector<ExprPtr> via;  // `via P, Q, ...`: points the hand passes through in order (empty when absent)
   explicit Grasp(SourceRange r) : Instruction(static_kind, r) {}
-  void parts(auto& p) const { p.operand(clip).operand(hand).option("offset", offset).option("free-about", free_about); }
+  void parts(auto& p) const {
+    p.operand(clip).operand(hand).option("offset", offset).option("free-about", free_about).option("via", via);
+  }
 };
 
 // `release HAND`
@@ -449,14 +452,16 @@ struct Move final : Instruction {
   ExprPtr target;          // the path (along) or frame / point (to)
   ExprPtr tolerance_from;  // null when no `tolerance` (then tolerance_to is null too)
   ExprPtr tolerance_to;
-  ExprPtr steps;  // null when absent
+  ExprPtr steps;             // null when absent
+  std::vector<ExprPtr> via;  // `move ... to T via P, Q, ...`: points the clip passes through in order
   explicit Move(SourceRange r) : Instruction(static_kind, r) {}
   void parts(auto& p) const {
     p.name(mode == MoveMode::along ? "move-along" : "move-to")
         .operand(clip)
         .operand(target)
         .option("tolerance", tolerance_from, tolerance_to)
-        .option("steps", steps);
+        .option("steps", steps)
+        .option("via", via);
   }
 };
 

@@ -301,6 +301,16 @@ class Printer {
       body.out += ')';
       return *this;
     }
+    Parts& option(const char* label, const std::vector<ExprPtr>& list) {
+      if (list.empty()) return *this;
+      body.out += std::string(" (") + label;
+      for (const ExprPtr& e : list) {
+        body.out += ' ';
+        body.expr(*e);
+      }
+      body.out += ')';
+      return *this;
+    }
     Parts& word(const char* w) {
       body.out.append(" ").append(w);
       return *this;

@@ -6,6 +6,7 @@
 #include <optional>
 #include <string>
 #include <variant>
+#include <vector>
 
 #include "lang/source.hpp"
 #include "runtime/value.hpp"
@@ -23,8 +24,9 @@ struct GraspOp {
   HandRef hand;                   // Hand::both: both hands, each at `offset` (mirrored is the executor's choice)
   Vec3 offset{};                  // m, in the clip's frame; (0, 0, 0) when not written
   std::optional<Vec3> free_axis;  // `free about`: unit axis in the clip's frame the hand may rotate about
+  std::vector<Vec3> via;          // m, world: `via` points the grip passes through in order (one hand only)
   void arguments(auto& a) const {
-    a.clip("clip", clip).hand("hand", hand).vector("offset", offset).vector("free_axis", free_axis);
+    a.clip("clip", clip).hand("hand", hand).vector("offset", offset).vector("free_axis", free_axis).vectors("via", via);
   }
 };
 
@@ -60,13 +62,15 @@ struct MoveToOp {
   std::optional<std::uint32_t> fixture;
   std::optional<Tolerance> tolerance;
   std::optional<int> steps;
+  std::vector<Vec3> via;  // m, world: `via` points the clip passes through in order
   void arguments(auto& a) const {
     a.clip("clip", clip)
         .vector("position", position)
         .rotation("rotation", orientation)
         .fixture("fixture", fixture)
         .tolerance("tolerance", tolerance)
-        .value("steps", steps);
+        .value("steps", steps)
+        .vectors("via", via);
   }
 };
 

@@ -57,6 +57,12 @@ void put_vec(json& j, const char* key, const std::optional<Vec3>& v) {
   if (v) j[key] = vec(*v);
 }
 
+json vec_list(const std::vector<Vec3>& vs) {
+  json j = json::array();
+  for (const Vec3& v : vs) j.push_back(vec(v));
+  return j;
+}
+
 json clip_ref(const Scene& scene, const ClipRef& c) {
   json j;
   j["cable"] = c.cable;
@@ -339,6 +345,10 @@ class Arguments {
   Arguments& fixture(const char* key, const std::optional<std::uint32_t>& f) { return f ? fixture(key, *f) : *this; }
   Arguments& vector(const char* key, const Vec3& v) { return set(key, vec(v)); }
   Arguments& vector(const char* key, const std::optional<Vec3>& v) { return v ? vector(key, *v) : *this; }
+  /// A list of vectors, only when it has any.
+  Arguments& vectors(const char* key, const std::vector<Vec3>& vs) {
+    return vs.empty() ? *this : set(key, vec_list(vs));
+  }
   Arguments& rotation(const char* key, const std::optional<Rotation>& r) { return r ? set(key, rot(*r)) : *this; }
   Arguments& path(const char* key, const PathPtr& p) {
     json pts = json::array();

@@ -13,6 +13,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -38,6 +39,11 @@ struct ApproachSettings {
   int max_motion_checks = 5000;    // and motion checks (most are refused by the sphere test without a solve)
   std::uint32_t seed = 20;         // RRT's, the sampler's and the simplifier's random numbers
   bool simplify = true;            // OMPL's reduceVertices on the found path, then checked again
+  // First pass (0: none): a path of the grip's sphere alone of this radius (m; the last segment
+  // into the target with hand_radius), found and shortened with no posture solve, then checked as
+  // one chain of solves; only when that fails does the search with solves run.
+  double sphere_first_radius = 0.10;
+  int sphere_first_motions = 3000;  // its budget of motion checks (each a few capsule distances)
 };
 
 struct ApproachProblem {
@@ -48,6 +54,10 @@ struct ApproachProblem {
   // The posture problem at the target itself (the grip frame exactly, with its orientation), or
   // none: a path ends at the target only where this solves warm from the last waypoint.
   std::optional<posture::PostureProblem> at_target;
+  // Called with each state's grip point after the planner set guided_points[hand_point]'s guide
+  // there, or empty: other guided points that move with the hand (a held clip's axis points,
+  // carried along with it) are placed by the caller as a function of the point alone.
+  std::function<void(const Eigen::Vector3d& point, posture::PostureProblem& problem)> place;
   posture::PostureStart start;                     // the current posture (its configuration must be set)
   Eigen::Vector3d from = Eigen::Vector3d::Zero();  // m, world: the grip point now
   Eigen::Vector3d to = Eigen::Vector3d::Zero();    // m, world: the target

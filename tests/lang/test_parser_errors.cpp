@@ -213,6 +213,13 @@ TEST(ParserErrors, InstructionOptions) {
               ElementsAre("2:20 syntax: unknown option 'ofset' for 'grasp'; did you mean 'offset'?"));
   EXPECT_THAT(errs("task t {\n  grasp a.b with h offset v offset w\n}"),
               ElementsAre("2:29 syntax: 'offset' is given twice"));
+  EXPECT_THAT(errs("task t {\n  grasp a.b with h via p via q\n}"),
+              ElementsAre("2:26 syntax: 'via' is given twice; list every via point after one 'via'"));
+  EXPECT_THAT(errs("task t {\n  move a.b along p via q\n}"),
+              ElementsAre("2:20 syntax: 'via' is for 'move ... to'; a path after 'along' gives the whole way already"));
+  EXPECT_THAT(
+      errs("task t {\n  grasp a.b with h via\n}"),
+      ElementsAre("2:23 syntax: expected a via point (a length vector) after 'via', found the end of the line"));
   EXPECT_THAT(errs("task t {\n  move a.b along p tolerance 3 mm 1 mm\n}"),
               ElementsAre("2:35 syntax: expected '->' and the final tolerance (tolerance FROM -> TO), found '1'"));
   EXPECT_THAT(errs("task t {\n  move a.b p\n}"),

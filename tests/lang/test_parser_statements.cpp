@@ -160,6 +160,11 @@ TEST(Parser, EveryInstruction) {
             "(grasp (. h c) (. op right_hand) (offset (vec (num 0) (num 0) (num 1) cm)) (free-about +z))");
   EXPECT_EQ(in_task("grasp h.c with right_hand free about axis_of(h.c)"),
             "(grasp (. h c) right_hand (free-about (call axis_of (. h c))))");
+  EXPECT_EQ(in_task("grasp h.c with right_hand via (0, 0.3, 1.2) m"),
+            "(grasp (. h c) right_hand (via (vec (num 0) (num 0.3) (num 1.2) m)))");
+  EXPECT_EQ(in_task("grasp h.c with right_hand offset v via p, q"), "(grasp (. h c) right_hand (offset v) (via p q))");
+  EXPECT_EQ(in_task("move h.c to socket via (0, 1, 1) m, p tolerance 5 mm -> 1 mm"),
+            "(move-to (. h c) socket (tolerance (num 5 mm) (num 1 mm)) (via (vec (num 0) (num 1) (num 1) m) p))");
   EXPECT_EQ(in_task("release both_hands"), "(release both_hands)");
   EXPECT_EQ(in_task("move h.c to socket_frame"), "(move-to (. h c) socket_frame)");
   EXPECT_EQ(in_task("move h.c to (0, 1, 1) m steps 20 tolerance 5 mm -> 1 mm"),

@@ -4,7 +4,10 @@
 // capsules (the model's, placed by the frame's link poses) are measured against every box of the
 // scene with the closed-form capsule–box distance: each must keep the runtime's 5 mm margin.
 // The box and sill scripts must have planned an approach (the frame note says so) and the hand
-// must have gone above the box's rim; the door script reaches straight and must not plan.
+// must have gone above the box's rim; the door script reaches straight and must not plan. The
+// same for the other hand targets: a held clip moved and snapped into the box over its near wall,
+// a palm supported on a shelf behind its lip (the palm itself bears on the shelf at the end: that
+// one pair is not measured).
 #include <unistd.h>
 
 #include <filesystem>
@@ -66,7 +69,7 @@ struct Measured {
   std::size_t frames = 0;
 };
 
-Measured measure(const std::string& motion) {
+Measured measure(const std::string& motion, const std::string& exempt) {
   const nlohmann::json d = nlohmann::json::parse(motion);
   Measured out;
   const std::string family = d["scene"]["manikins"][0]["model"]["name"].get<std::string>();
@@ -88,6 +91,7 @@ Measured measure(const std::string& motion) {
       if (c.link == hand) out.highest_grip = std::max({out.highest_grip, cap.a.z(), cap.b.z()});
       for (const nlohmann::json& g : d["scene"]["geometry"]) {
         if (g["kind"] != "box") continue;
+        if (c.link == hand && g["name"].get<std::string>() == exempt) continue;
         Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
         pose.linear() = mat(g["rotation"]);
         pose.translation() = vec(g["center"]);
@@ -106,12 +110,12 @@ Measured measure(const std::string& motion) {
 constexpr double kMargin = 0.005;  // m, the runtime's clearance margin (solve_once)
 constexpr double kSlack = 1e-6;    // m, the posture solver's constraint tolerance and the JSON round trip
 
-void check_script(const std::string& script, bool must_plan, double above) {
+void check_script(const std::string& script, bool must_plan, double above, const std::string& exempt = "") {
   const std::string first = run_to_json(script, "a");
   const std::string second = run_to_json(script, "b");
   ASSERT_FALSE(first.empty());
   EXPECT_TRUE(first == second) << script << ": two runs gave different motion files";
-  const Measured m = measure(first);
+  const Measured m = measure(first, exempt);
   EXPECT_GE(m.clearance, kMargin - kSlack) << script << ": " << m.where;
   EXPECT_EQ(m.planned, must_plan) << script;
   if (above > 0) {
@@ -123,6 +127,38 @@ TEST(ApproachScripts, IntoTheBoxFemale5) { check_script("reach_into_box_female5.
 TEST(ApproachScripts, IntoTheBoxMale95) { check_script("reach_into_box_male95.task", true, 1.05); }
 TEST(ApproachScripts, UnderTheSill) { check_script("reach_under_sill.task", true, 0.0); }
 TEST(ApproachScripts, ThroughTheDoorWithoutPlanning) { check_script("reach_through_door.task", false, 0.0); }
+// `via` points: the way dictated, nothing planned; the moved plug passes within the guide tolerance
+// (1 cm) of each of the move's via points, in order.
+TEST(ApproachScripts, ViaPoints) {
+  const std::string first = run_to_json("move_via.task", "a");
+  const std::string second = run_to_json("move_via.task", "b");
+  ASSERT_FALSE(first.empty());
+  EXPECT_TRUE(first == second) << "two runs gave different motion files";
+  const Measured m = measure(first, "");
+  EXPECT_GE(m.clearance, kMargin - kSlack) << m.where;
+  EXPECT_FALSE(m.planned);
+  const nlohmann::json d = nlohmann::json::parse(first);
+  std::size_t after = 0;  // the frame index from which the next via point is looked for
+  for (const Vector3d& via : {Vector3d(0.30, -0.20, 1.15), Vector3d(0.05, -0.05, 1.20)}) {
+    double best = std::numeric_limits<double>::infinity();
+    std::size_t at = after;
+    for (std::size_t i = after; i < d["frames"].size(); ++i)
+      for (const nlohmann::json& c : d["frames"][i]["clips"])
+        if (c["name"] == "lead.plug") {
+          const double dist = (vec(c["pose"]["position"]) - via).norm();
+          if (dist < best) {
+            best = dist;
+            at = i;
+          }
+        }
+    EXPECT_LE(best, 0.01 + kSlack) << via.transpose();
+    after = at + 1;
+  }
+}
+
+TEST(ApproachScripts, MoveIntoTheBox) { check_script("move_into_box.task", true, 1.05); }
+TEST(ApproachScripts, SnapIntoTheBox) { check_script("snap_into_box.task", true, 1.05); }
+TEST(ApproachScripts, SupportOverTheLip) { check_script("support_over_lip.task", true, 1.0, "shelf"); }
 
 }  // namespace
 }  // namespace marionette::planning
