@@ -54,8 +54,9 @@ void BM_ForwardKinematics(benchmark::State& state) {
 }
 BENCHMARK(BM_ForwardKinematics);
 
-// The target: FK + all frame Jacobians + COM Jacobian + joint torques (<= 20 us).
-void BM_FkJacobiansComTorques(benchmark::State& state) {
+// FK + all frame Jacobians + COM Jacobian, then `torques` (the static pass being measured).
+template <class Torques>
+void fk_jacobians_com_then(benchmark::State& state, Torques torques) {
   ManikinData data(model());
   const Eigen::VectorXd q = configuration();
   const auto w = wrenches();
@@ -63,24 +64,25 @@ void BM_FkJacobiansComTorques(benchmark::State& state) {
     forward_kinematics(model(), data, q);
     compute_frame_jacobians(model(), data);
     compute_com_jacobian(model(), data);
+    torques(data, w);
+  }
+}
+
+// The target: FK + all frame Jacobians + COM Jacobian + joint torques (<= 20 us).
+void BM_FkJacobiansComTorques(benchmark::State& state) {
+  fk_jacobians_com_then(state, [](ManikinData& data, const auto& w) {
     benchmark::DoNotOptimize(compute_static_torques(model(), data, w).ok());
     benchmark::DoNotOptimize(data.tau.data());
-  }
+  });
 }
 BENCHMARK(BM_FkJacobiansComTorques);
 
 // Same plus the analytic d tau / d q (n x n) and d balance / d q.
 void BM_FkJacobiansComTorquesAndDerivatives(benchmark::State& state) {
-  ManikinData data(model());
-  const Eigen::VectorXd q = configuration();
-  const auto w = wrenches();
-  for (auto _ : state) {
-    forward_kinematics(model(), data, q);
-    compute_frame_jacobians(model(), data);
-    compute_com_jacobian(model(), data);
+  fk_jacobians_com_then(state, [](ManikinData& data, const auto& w) {
     benchmark::DoNotOptimize(compute_static_torques_and_derivatives(model(), data, w).ok());
     benchmark::DoNotOptimize(data.dtau_dq.data());
-  }
+  });
 }
 BENCHMARK(BM_FkJacobiansComTorquesAndDerivatives);
 

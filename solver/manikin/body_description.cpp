@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "solver/manikin/data.hpp"
+#include "solver/manikin/internal.hpp"
 #include "solver/manikin/kinematics.hpp"
 
 namespace marionette::manikin {
@@ -23,14 +24,7 @@ struct DescriptionError {
   std::string message;
 };
 
-std::string in_quotes(std::string_view s) {
-  std::string r;
-  r.reserve(s.size() + 2);
-  r.push_back('\'');
-  r.append(s);
-  r.push_back('\'');
-  return r;
-}
+using internal::in_quotes;
 
 [[noreturn]] void fail(const std::string& where, const std::string& what) {
   throw DescriptionError{where.empty() ? what : where + ": " + what};

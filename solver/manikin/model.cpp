@@ -1,4 +1,5 @@
 #include "solver/manikin/model.hpp"
+#include "solver/manikin/internal.hpp"
 
 #include <Eigen/Geometry>
 
@@ -17,14 +18,7 @@ namespace {
 
 bool finite(const Eigen::Vector3d& v) { return v.allFinite(); }
 
-std::string in_quotes(std::string_view s) {
-  std::string r;
-  r.reserve(s.size() + 2);
-  r.push_back('\'');
-  r.append(s);
-  r.push_back('\'');
-  return r;
-}
+using internal::in_quotes;
 
 std::size_t edit_distance(std::string_view a, std::string_view b) {
   std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
