@@ -387,6 +387,22 @@ SolveReport CableSolver::Impl::solve_with_substeps() {
   return total;
 }
 
+namespace {
+
+// A failure's message with the cables it concerns in front, unless it names one already: with
+// several cables the user cannot tell otherwise which one did not solve.
+std::string with_cable_names(const NetworkSpec& spec, const std::vector<int>& cables, const std::string& message) {
+  std::string names;
+  for (int k : cables) {
+    const std::string name = cable_name(spec, k);
+    if (message.find(name) != std::string::npos) return message;
+    names += (names.empty() ? "" : ", ") + name;
+  }
+  return names.empty() ? message : names + ": " + message;
+}
+
+}  // namespace
+
 SolveReport CableSolver::Impl::solve_parts() {
   // Part after part in index order; the first failure undoes the parts solved before it in this
   // call (the whole network keeps its last equilibrium, as a single solve would) and the later
@@ -406,7 +422,10 @@ SolveReport CableSolver::Impl::solve_parts() {
     total.iterations += r.iterations;
     if (!r.ok()) {
       total.status = r.status;
-      total.message = r.message;
+      std::vector<int> failed;
+      for (size_t k = 0; k < cable_part.size(); ++k)
+        if (cable_part[k] == static_cast<int>(p)) failed.push_back(static_cast<int>(k));
+      total.message = with_cable_names(model.spec(), failed, r.message);
       total.substeps = std::max(total.substeps, r.substeps);
       total.residual = std::max(total.residual, r.residual);
       total.max_strain = std::max(total.max_strain, r.max_strain);
@@ -703,7 +722,17 @@ Pose CableSolver::pose(Handle h) const {
   return Pose{impl_->target_P[b.value()], impl_->target_R[b.value()]};
 }
 
-SolveReport CableSolver::solve() { return impl_->parts.empty() ? impl_->solve_with_substeps() : impl_->solve_parts(); }
+SolveReport CableSolver::solve() {
+  if (!impl_->parts.empty()) return impl_->solve_parts();
+  SolveReport r = impl_->solve_with_substeps();
+  if (!r.ok()) {
+    std::vector<int> all(impl_->model.spec().cables.size());
+    for (size_t k = 0; k < all.size(); ++k) all[k] = static_cast<int>(k);
+    r.message = with_cable_names(impl_->model.spec(), all, r.message);
+    impl_->report.message = r.message;
+  }
+  return r;
+}
 
 void CableSolver::reset_state() {
   if (!impl_->parts.empty()) {

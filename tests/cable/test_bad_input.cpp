@@ -156,3 +156,32 @@ TEST(BadInput, FailedSolveKeepsTheLastEquilibriumAndItsWrenches) {
   ASSERT_TRUE(s->solve().ok());
   EXPECT_NEAR((s->clip_wrenches()[1].point - Vector3d(0.5, 0.3, 0.2)).norm(), 0.0, 1e-12);
 }
+
+TEST(BadInput, AFailedSolveNamesTheCablesItConcerns) {
+  // Newton allowed a single iteration: the cold solve cannot finish. The message says which cable:
+  // alone, and in a network of two independent parts (the first that fails).
+  SolveOptions one;
+  one.max_iterations = one.max_cold_iterations = 1;
+  one.max_substep_depth = 0;
+  auto failure = [&](const NetworkSpec& net) {
+    auto m = CableModel::create(net);
+    EXPECT_TRUE(m.ok());
+    auto s = CableSolver::create(std::move(m.value()), one);
+    EXPECT_TRUE(s.ok());
+    const SolveReport r = s->solve();
+    EXPECT_FALSE(r.ok());
+    return r.message;
+  };
+  NetworkSpec net = good();
+  net.clips[1].pose = pose_with_direction(Vector3d(0.3, 0, -0.2), Vector3d::UnitZ());  // a bent start
+  EXPECT_EQ(failure(net).rfind("cable 'hose': ", 0), 0u) << failure(net);
+  NetworkSpec two = net;
+  CableSpec lead = two.cables[0];
+  lead.name = "lead";
+  two.cables.push_back(lead);
+  two.clips.push_back(
+      make_clip("a", 1, 0.0, ClipType::Fixed, pose_with_direction(Vector3d(0, 1, 0), Vector3d::UnitX())));
+  two.clips.push_back(
+      make_clip("b", 1, 1.0, ClipType::Fixed, pose_with_direction(Vector3d(0.3, 1, -0.2), Vector3d::UnitZ())));
+  EXPECT_EQ(failure(two).rfind("cable 'hose': ", 0), 0u) << failure(two);  // parts: the first to fail
+}
