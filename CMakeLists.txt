@@ -19,6 +19,11 @@ if(MARIONETTE_WERROR)
   add_compile_options(-Werror)
 endif()
 if(MARIONETTE_SANITIZE)
+  # Hidden visibility: at -O1 our objects keep out-of-line copies of Eigen's inline allocation
+  # functions, and the test executables would export them to Debian's libompl, whose Eigen is
+  # configured otherwise (ASan: "free on address which was not malloc()-ed" inside
+  # ompl::base::ProjectionMatrix::ComputeRandom). Hidden, they bind inside our code only.
+  add_compile_options(-fvisibility=hidden)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()

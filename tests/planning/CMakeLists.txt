@@ -3,14 +3,7 @@
 add_executable(test_planning ${CMAKE_CURRENT_SOURCE_DIR}/test_approach_planner.cpp)
 target_link_libraries(test_planning PRIVATE marionette_planning GTest::gtest_main)
 target_include_directories(test_planning PRIVATE ${MARIONETTE_SOURCE_ROOT}/tests)
-# Under the sanitizers the planner tests are not `unit`: Debian's libompl is not instrumented, and
-# ASan reports "free on address which was not malloc()-ed" inside OMPL's planner teardown (seen on
-# 24 Dec). They run in the Release build; the sanitizer stage skips them until OMPL is checked.
-if(MARIONETTE_SANITIZE)
-  gtest_discover_tests(test_planning DISCOVERY_TIMEOUT 60 PROPERTIES LABELS planning)
-else()
-  gtest_discover_tests(test_planning DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit LABELS planning)
-endif()
+gtest_discover_tests(test_planning DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit LABELS planning)
 
 add_executable(test_approach_scripts ${CMAKE_CURRENT_SOURCE_DIR}/test_approach_scripts.cpp)
 target_link_libraries(test_approach_scripts PRIVATE marionette_runtime GTest::gtest_main)
