@@ -232,13 +232,16 @@ int penetrated_shape(const ContactSettings& contact, const Vector3d& p, double r
 // A free end dropped from its outermost clip: it hangs along gravity and, where it meets a
 // contact shape, lies on it and runs along its surface in the direction the clip points (its
 // horizontal part; any horizontal direction when the clip points along gravity). The edges keep
-// their rest lengths. A guess only (a kink where it lands): Newton rounds it off.
-void drop_free_end(const ContactSettings& contact, double r, const Vector3d& gdir, const Vector3d& clip_t,
-                   const std::vector<double>& s_node, int from, int step, int end, std::vector<Vector3d>& x) {
+// their rest lengths; each node keeps its own contact radius (radius[i]) off the surface. A guess
+// only (a kink where it lands): Newton rounds it off.
+void drop_free_end(const ContactSettings& contact, const std::vector<double>& radius, const Vector3d& gdir,
+                   const Vector3d& clip_t, const std::vector<double>& s_node, int from, int step, int end,
+                   std::vector<Vector3d>& x) {
   Vector3d lay = clip_t - clip_t.dot(gdir) * gdir;
   lay = lay.norm() > 1e-6 ? Vector3d(lay.normalized()) : any_perpendicular(gdir);
   for (int i = from + step; i != end; i += step) {
     const double l = std::abs(s_node[i] - s_node[i - step]);
+    const double r = radius[i];
     const Vector3d& prev = x[i - step];
     Vector3d p = prev + l * gdir;
     geometry::Proximity pr;
@@ -404,11 +407,13 @@ bool CableSolver::Impl::free_end_lands_on_a_shape() const {
     const CableMesh& cm = model.cables()[k];
     const std::vector<GuessAnchor> anchors = guess_anchors(*this, cur, static_cast<int>(k), cm, gdir);
     if (anchors.empty()) continue;
-    const double r = spec.cables[k].contact_radius;
     const double free_lengths[2] = {anchors.front().s, cm.length - anchors.back().s};
     const Vector3d from[2] = {anchors.front().p, anchors.back().p};
+    // The radius of the cable's end beyond each outermost clip (its segment's, as the contact uses).
+    const double radii[2] = {node_contact_radius(k, 0), node_contact_radius(k, cm.nodes - 1)};
     for (int e = 0; e < 2; ++e) {
       const double free_length = free_lengths[e];
+      const double r = radii[e];
       if (free_length <= 4.0 * r) continue;
       // Samples along the dropped line, from a few radii below the clip (a clip in a port is
       // not a landing) to the end's length.
@@ -439,15 +444,16 @@ void CableSolver::Impl::guess_cable(SolverState& st, int k, const std::vector<do
     if (dropped_free_ends && spec.cables[k].contact) {
       // Laid out in the direction the clip points in its body (declared also for a ball clip,
       // whose frame is otherwise free).
-      const double r = spec.cables[k].contact_radius;
+      std::vector<double> radius(cm.nodes);
+      for (int i = 0; i < cm.nodes; ++i) radius[i] = node_contact_radius(static_cast<size_t>(k), i);
       auto declared_d3 = [&](int clip) {
         const NodeFrame& f = frames[clip_frame[clip]];
         return Vector3d(st.R[f.body] * (f.relative * Vector3d::UnitZ()));
       };
       const Vector3d last_d3 = declared_d3(last.clip);
       const Vector3d first_d3 = declared_d3(first.clip);
-      drop_free_end(spec.contact, r, gdir, last_d3, s_node, last.node, +1, cm.nodes, x);
-      drop_free_end(spec.contact, r, gdir, -first_d3, s_node, first.node, -1, -1, x);
+      drop_free_end(spec.contact, radius, gdir, last_d3, s_node, last.node, +1, cm.nodes, x);
+      drop_free_end(spec.contact, radius, gdir, -first_d3, s_node, first.node, -1, -1, x);
     }
     for (size_t a = 0; a + 1 < anchors.size(); ++a)
       guess_span(anchors[a], anchors[a + 1], a < share.size() ? share[a] : 0.0, gdir, s_node, x);
