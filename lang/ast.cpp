@@ -39,27 +39,10 @@ const char* expr_kind_name(ExprKind kind) {
 
 const char* stmt_kind_name(StmtKind kind) {
   switch (kind) {
-    case StmtKind::import_: return "import";
-    case StmtKind::declaration: return "declaration";
-    case StmtKind::task: return "task";
-    case StmtKind::proc: return "proc";
-    case StmtKind::let: return "let";
-    case StmtKind::assign: return "assign";
-    case StmtKind::for_: return "for";
-    case StmtKind::if_: return "if";
-    case StmtKind::print: return "print";
-    case StmtKind::expect: return "expect";
-    case StmtKind::call: return "call";
-    case StmtKind::grasp: return "grasp";
-    case StmtKind::release: return "release";
-    case StmtKind::move: return "move";
-    case StmtKind::support: return "support";
-    case StmtKind::snap: return "snap";
-    case StmtKind::look: return "look";
-    case StmtKind::wait: return "wait";
-    case StmtKind::feedback: return "feedback";
-    case StmtKind::feet: return "feet";
-    case StmtKind::reset: return "reset";
+#define MARIONETTE_STATEMENT_NAME(kind, node, name) \
+  case StmtKind::kind: return name;
+    MARIONETTE_STATEMENTS(MARIONETTE_STATEMENT_NAME)
+#undef MARIONETTE_STATEMENT_NAME
   }
   return "statement";
 }

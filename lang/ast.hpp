@@ -233,28 +233,37 @@ struct Convert final : Expr {
 // ---------------------------------------------------------------------------------------------
 // Statements
 
+// Every statement node: X(its StmtKind, its node type, its name as stmt_kind_name spells it). The
+// kind enum, stmt_kind_name and ast::visit are made from this list, so a new statement adds its
+// node below and one row here (the nested segment / clip of a cable are Declarations; Move is both
+// `move ... along` and `move ... to`).
+#define MARIONETTE_STATEMENTS(X)             \
+  X(import_, Import, "import")               \
+  X(declaration, Declaration, "declaration") \
+  X(task, Task, "task")                      \
+  X(proc, Proc, "proc")                      \
+  X(let, Let, "let")                         \
+  X(assign, Assign, "assign")                \
+  X(for_, For, "for")                        \
+  X(if_, If, "if")                           \
+  X(print, Print, "print")                   \
+  X(expect, Expect, "expect")                \
+  X(call, CallStmt, "call")                  \
+  X(grasp, Grasp, "grasp")                   \
+  X(release, Release, "release")             \
+  X(move, Move, "move")                      \
+  X(support, Support, "support")             \
+  X(snap, Snap, "snap")                      \
+  X(look, Look, "look")                      \
+  X(wait, Wait, "wait")                      \
+  X(feedback, Feedback, "feedback")          \
+  X(feet, Feet, "feet")                      \
+  X(reset, Reset, "reset")
+
 enum class StmtKind {
-  import_,      // Import
-  declaration,  // Declaration (also the nested segment / clip of a cable)
-  task,         // Task
-  proc,         // Proc
-  let,          // Let
-  assign,       // Assign
-  for_,         // For
-  if_,          // If
-  print,        // Print
-  expect,       // Expect
-  call,         // CallStmt
-  grasp,        // Grasp
-  release,      // Release
-  move,         // Move (along / to)
-  support,      // Support
-  snap,         // Snap
-  look,         // Look
-  wait,         // Wait
-  feedback,     // Feedback
-  feet,         // Feet
-  reset,        // Reset
+#define MARIONETTE_STATEMENT_KIND(kind, node, name) kind,
+  MARIONETTE_STATEMENTS(MARIONETTE_STATEMENT_KIND)
+#undef MARIONETTE_STATEMENT_KIND
 };
 
 struct Stmt : TaggedNode<StmtKind> {
@@ -584,29 +593,12 @@ decltype(auto) visit(const Expr& e, F&& f) {
 template <class F>
 decltype(auto) visit(const Stmt& s, F&& f) {
   switch (s.kind) {
-    case StmtKind::import_: return f(static_cast<const Import&>(s));
-    case StmtKind::declaration: return f(static_cast<const Declaration&>(s));
-    case StmtKind::task: return f(static_cast<const Task&>(s));
-    case StmtKind::proc: return f(static_cast<const Proc&>(s));
-    case StmtKind::let: return f(static_cast<const Let&>(s));
-    case StmtKind::assign: return f(static_cast<const Assign&>(s));
-    case StmtKind::for_: return f(static_cast<const For&>(s));
-    case StmtKind::if_: return f(static_cast<const If&>(s));
-    case StmtKind::print: return f(static_cast<const Print&>(s));
-    case StmtKind::expect: return f(static_cast<const Expect&>(s));
-    case StmtKind::call: return f(static_cast<const CallStmt&>(s));
-    case StmtKind::grasp: return f(static_cast<const Grasp&>(s));
-    case StmtKind::release: return f(static_cast<const Release&>(s));
-    case StmtKind::move: return f(static_cast<const Move&>(s));
-    case StmtKind::support: return f(static_cast<const Support&>(s));
-    case StmtKind::snap: return f(static_cast<const Snap&>(s));
-    case StmtKind::look: return f(static_cast<const Look&>(s));
-    case StmtKind::wait: return f(static_cast<const Wait&>(s));
-    case StmtKind::feedback: return f(static_cast<const Feedback&>(s));
-    case StmtKind::feet: return f(static_cast<const Feet&>(s));
-    case StmtKind::reset: break;
+#define MARIONETTE_VISIT_STATEMENT(kind, node, name) \
+  case StmtKind::kind: return f(static_cast<const node&>(s));
+    MARIONETTE_STATEMENTS(MARIONETTE_VISIT_STATEMENT)
+#undef MARIONETTE_VISIT_STATEMENT
   }
-  return f(static_cast<const Reset&>(s));
+  __builtin_unreachable();  // a node's kind is one of the list's: set by its constructor
 }
 
 // Helper for visit with several lambdas: ast::visit(e, ast::overloaded{[](const Name&) {...}, ...}).

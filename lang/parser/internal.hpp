@@ -1,7 +1,8 @@
 // Private to the parser (lang/parser.cpp, lang/parser/*.cpp): the recursive-descent Parser
 // class and the helpers its parts share. parser.cpp: the entry points, tokens, diagnostics and
-// nesting; statements.cpp: statements and instructions; declarations.cpp: declarations and their
-// properties; expressions.cpp: expressions and units.
+// nesting; statements.cpp: statements; instructions.cpp: the instructions (one parse function
+// and one table row each); declarations.cpp: declarations and their properties;
+// expressions.cpp: expressions and units.
 #pragma once
 
 #include <algorithm>
@@ -59,6 +60,8 @@ class Parser {
   Parser& operator=(const Parser&) = delete;
   std::unique_ptr<ast::Script> script();
   ast::ExprPtr whole_expression();
+  // Whether parser/instructions.cpp has a parse function for the keyword `k`.
+  static bool has_instruction_parser(TK k);
 
  private:
   // ------------------------------------------------------------------------------------------
@@ -151,16 +154,13 @@ class Parser {
   void unknown_option(const char* instruction, const std::vector<std::string>& options);
   void once(const ast::ExprPtr& slot, const Token& word);
   void via_points(std::vector<ast::ExprPtr>& via);
-  ast::StmtPtr grasp();
-  ast::StmtPtr release();
-  ast::StmtPtr move();
-  ast::StmtPtr support();
-  ast::StmtPtr snap();
-  ast::StmtPtr look();
-  ast::StmtPtr wait();
-  ast::StmtPtr feedback();
-  ast::StmtPtr feet();
-  ast::StmtPtr reset();
+
+  // ------------------------------------------------------------------------------------------
+  // Instructions (parser/instructions.cpp): the parse function of the instruction keyword at the
+  // cursor, from that file's table (the functions are members of Instructions, which it defines).
+
+  ast::StmtPtr instruction();
+  struct Instructions;
 
   // ------------------------------------------------------------------------------------------
   // Declarations (parser/declarations.cpp)

@@ -1,6 +1,5 @@
 // The parser's statements: statement lists and blocks, task / proc / let / for / if / print /
-// expect, and the instructions (grasp, release, move, support, snap, look, wait, feedback, feet,
-// reset).
+// expect, and the helpers the instructions share (parser/instructions.cpp).
 #include "lang/parser/internal.hpp"
 
 namespace marionette::lang::parsing {
@@ -139,8 +138,10 @@ ast::StmtPtr Parser::statement(Ctx ctx) {
     }
     return declaration();
   }
-  if (is_instruction_keyword(k) && ctx != Ctx::body && !options_.instructions_at_top_level) {
-    misplaced(range_of(t), "'" + t.text + "' is an instruction: it is only allowed inside a task or proc");
+  if (is_instruction_keyword(k)) {
+    if (ctx != Ctx::body && !options_.instructions_at_top_level)
+      misplaced(range_of(t), "'" + t.text + "' is an instruction: it is only allowed inside a task or proc");
+    return instruction();
   }
   switch (k) {
     case TK::kw_import:
@@ -157,16 +158,6 @@ ast::StmtPtr Parser::statement(Ctx ctx) {
     case TK::kw_if: return if_statement(ctx);
     case TK::kw_print: return print();
     case TK::kw_expect: return expect_statement();
-    case TK::kw_grasp: return grasp();
-    case TK::kw_release: return release();
-    case TK::kw_move: return move();
-    case TK::kw_support: return support();
-    case TK::kw_snap: return snap();
-    case TK::kw_look: return look();
-    case TK::kw_wait: return wait();
-    case TK::kw_feedback: return feedback();
-    case TK::kw_feet: return feet();
-    case TK::kw_reset: return reset();
     case TK::kw_else:
       fail("syntax", range_of(t),
            "'else' without 'if' (an 'else' goes on the line of the '}' that closes the if block)");
@@ -409,156 +400,6 @@ void Parser::via_points(std::vector<ast::ExprPtr>& via) {
   do {
     via.push_back(operand("a via point (a length vector) after 'via'", {}));
   } while (accept(TK::comma));
-}
-
-ast::StmtPtr Parser::grasp() {
-  const Token& kw = advance();
-  auto s = std::make_unique<ast::Grasp>(range_of(kw));
-  s->clip = operand("the clip to grasp after 'grasp'", {"with"});
-  expect_word("with", "'with' and a hand after the clip");
-  s->hand = operand("a hand after 'with'", {"offset", "free", "via"});
-  while (true) {
-    if (at_word("via")) {
-      via_points(s->via);
-    } else if (at_word("offset")) {
-      const Token& w = advance();
-      once(s->offset, w);
-      s->offset = operand("an offset vector after 'offset'", {});
-    } else if (at_word("free")) {
-      const Token& w = advance();
-      once(s->free_about, w);
-      expect_word("about", "'about' after 'free'");
-      s->free_about = direction().e;
-    } else {
-      unknown_option("grasp", {"offset", "free", "via"});
-      break;
-    }
-  }
-  s->range = span(kw.begin);
-  return s;
-}
-
-ast::StmtPtr Parser::release() {
-  const Token& kw = advance();
-  auto s = std::make_unique<ast::Release>(range_of(kw));
-  s->hand = operand("a hand after 'release'", {});
-  s->range = span(kw.begin);
-  return s;
-}
-
-ast::StmtPtr Parser::move() {
-  const Token& kw = advance();
-  auto s = std::make_unique<ast::Move>(range_of(kw));
-  s->clip = operand("the clip to move after 'move'", {});
-  if (accept(TK::kw_along)) {
-    s->mode = ast::MoveMode::along;
-  } else if (accept(TK::kw_to)) {
-    s->mode = ast::MoveMode::to;
-  } else {
-    fail_found("'along' or 'to' after the clip");
-  }
-  s->target = operand(s->mode == ast::MoveMode::along ? "a path after 'along'" : "a frame or point after 'to'",
-                      {"steps", "via"});
-  while (true) {
-    if (at_word("via")) {
-      if (s->mode == ast::MoveMode::along)
-        fail("syntax", range_of(peek()),
-             "'via' is for 'move ... to'; a path after 'along' gives the whole way already");
-      via_points(s->via);
-    } else if (at(TK::kw_tolerance)) {
-      const Token& w = advance();
-      once(s->tolerance_from, w);
-      s->tolerance_from = operand("the starting tolerance after 'tolerance'", {});
-      expect(TK::arrow, "'->' and the final tolerance (tolerance FROM -> TO)");
-      s->tolerance_to = operand("the final tolerance after '->'", {});
-    } else if (at_word("steps")) {
-      const Token& w = advance();
-      once(s->steps, w);
-      s->steps = operand("a number of steps after 'steps'", {});
-    } else {
-      unknown_option("move", {"tolerance", "steps", "via"});
-      break;
-    }
-  }
-  s->range = span(kw.begin);
-  return s;
-}
-
-ast::StmtPtr Parser::support() {
-  const Token& kw = advance();
-  auto s = std::make_unique<ast::Support>(range_of(kw));
-  s->hand = operand("a hand after 'support'", {"on"});
-  expect_word("on", "'on' and a surface after the hand");
-  s->surface = operand("a surface after 'on'", {});
-  if (accept(TK::kw_at)) s->at = operand("a point after 'at'", {});
-  s->range = span(kw.begin);
-  return s;
-}
-
-ast::StmtPtr Parser::snap() {
-  const Token& kw = advance();
-  auto s = std::make_unique<ast::Snap>(range_of(kw));
-  s->clip = operand("the clip to snap after 'snap'", {});
-  expect(TK::kw_into, "'into' and a fixture after the clip");
-  s->fixture = operand("a fixture after 'into'", {"over"});
-  expect(TK::kw_force, "'force' and the snap force after the fixture");
-  s->force = operand("a force after 'force'", {"over"});
-  if (at_word("over")) {
-    advance();
-    s->over = operand("a length after 'over'", {});
-  }
-  s->range = span(kw.begin);
-  return s;
-}
-
-ast::StmtPtr Parser::look() {
-  const Token& kw = advance();
-  auto s = std::make_unique<ast::Look>(range_of(kw));
-  expect(TK::kw_at, "'at' after 'look'");
-  s->target = operand("a point or clip after 'look at'", {});
-  s->range = span(kw.begin);
-  return s;
-}
-
-ast::StmtPtr Parser::wait() {
-  const Token& kw = advance();
-  auto s = std::make_unique<ast::Wait>(range_of(kw));
-  s->duration = operand("a duration after 'wait'", {});
-  s->range = span(kw.begin);
-  return s;
-}
-
-ast::StmtPtr Parser::feedback() {
-  const Token& kw = advance();
-  auto s = std::make_unique<ast::Feedback>(range_of(kw));
-  if (at_word("on") || at_word("off")) {
-    const Token& w = advance();
-    s->on = w.text == "on";
-    s->word_range = range_of(w);
-  } else {
-    fail_found("'on' or 'off' after 'feedback'");
-  }
-  s->range = span(kw.begin);
-  return s;
-}
-
-ast::StmtPtr Parser::feet() {
-  const Token& kw = advance();
-  auto s = std::make_unique<ast::Feet>(range_of(kw));
-  if (at_word("fixed") || at_word("sliding")) {
-    const Token& w = advance();
-    s->mode = w.text == "fixed" ? ast::FeetMode::fixed : ast::FeetMode::sliding;
-    s->word_range = range_of(w);
-  } else {
-    fail_found("'fixed' or 'sliding' after 'feet'");
-  }
-  s->range = span(kw.begin);
-  return s;
-}
-
-ast::StmtPtr Parser::reset() {
-  const Token& kw = advance();
-  return std::make_unique<ast::Reset>(range_of(kw));
 }
 
 }  // namespace marionette::lang::parsing

@@ -10,6 +10,7 @@
 #include "lang/ast_printer.hpp"
 #include "lang/diagnostics.hpp"
 #include "lang/parser.hpp"
+#include "lang/parser/internal.hpp"
 #include "lang/source.hpp"
 #include "lang/token.hpp"
 #include "tests/lang/parser_test_util.hpp"
@@ -309,6 +310,14 @@ TEST(Parser, InstructionKeywordsAndNodesAgree) {
     if (k.role == KeywordRole::instruction) table.emplace(k.spelling);
   }
   EXPECT_EQ(instructions, table);
+}
+
+// Every instruction keyword of the table has its parse function in lang/parser/instructions.cpp,
+// and no other keyword has one (the parser dispatches on the keyword's role to that table).
+TEST(Parser, EveryInstructionKeywordHasAParseFunction) {
+  for (const Keyword& k : keywords()) {
+    EXPECT_EQ(parsing::Parser::has_instruction_parser(k.kind), k.role == KeywordRole::instruction) << k.spelling;
+  }
 }
 
 }  // namespace
