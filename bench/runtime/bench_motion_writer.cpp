@@ -10,12 +10,8 @@
 #include <string>
 
 #include "bench/runtime/counting_buffer.hpp"
-#include "lang/commands.hpp"
-#include "lang/diagnostics.hpp"
-#include "lang/frontend.hpp"
-#include "runtime/assembly_executor.hpp"
+#include "bench/runtime/example_run.hpp"
 #include "runtime/recorder.hpp"
-#include "runtime/sequencer.hpp"
 
 namespace {
 
@@ -23,24 +19,9 @@ using namespace marionette;
 
 using bench::CountingBuffer;
 
-struct Run {
-  lang::SourceManager sources;
-  lang::DiagnosticEngine diagnostics{sources};
-  lang::CheckedProgram program;
-  runtime::AssemblyExecutor executor;
-  std::unique_ptr<runtime::Sequencer> sequencer;
-};
+using Run = bench::ExampleRun;
 
-std::unique_ptr<Run> run_family_loads() {
-  auto r = std::make_unique<Run>();
-  const std::string file = std::string(MARIONETTE_EXAMPLES_DIR) + "/family_loads.task";
-  lang::FrontendOptions fe;
-  fe.stdlib_dir = lang::resolve_stdlib_dir(MARIONETTE_STDLIB_DIR);
-  r->program = lang::check_file(r->sources, r->diagnostics, file, fe);
-  r->sequencer = std::make_unique<runtime::Sequencer>(r->program, r->sources, r->executor);
-  r->sequencer->run();
-  return r;
-}
+std::unique_ptr<Run> run_family_loads() { return bench::run_example("family_loads"); }
 
 const Run& recorded() {
   static const std::unique_ptr<Run> run = run_family_loads();

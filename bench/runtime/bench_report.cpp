@@ -14,10 +14,7 @@
 #include <string>
 
 #include "bench/runtime/counting_buffer.hpp"
-#include "lang/commands.hpp"
-#include "lang/diagnostics.hpp"
-#include "lang/frontend.hpp"
-#include "runtime/assembly_executor.hpp"
+#include "bench/runtime/example_run.hpp"
 #include "runtime/gltf.hpp"
 #include "runtime/recorder.hpp"
 #include "runtime/report.hpp"
@@ -29,39 +26,32 @@ using namespace marionette;
 
 using bench::CountingBuffer;
 
+// The example's run and the options its motion document is written with.
 struct Recorded {
-  lang::SourceManager sources;
-  lang::DiagnosticEngine diagnostics{sources};
-  lang::CheckedProgram program;
-  runtime::AssemblyExecutor executor;
-  std::unique_ptr<runtime::Sequencer> sequencer;
+  std::unique_ptr<bench::ExampleRun> run;
   runtime::RecordOptions options;
+  const runtime::RunState& state() const { return run->sequencer->state(); }
+  const lang::SourceManager& sources() const { return run->sources; }
 };
 
 const Recorded& recorded(const std::string& example) {
-  static std::map<std::string, std::unique_ptr<Recorded>> runs;
-  std::unique_ptr<Recorded>& r = runs[example];
-  if (!r) {
-    r = std::make_unique<Recorded>();
-    const std::string file = std::string(MARIONETTE_EXAMPLES_DIR) + "/" + example + ".task";
-    lang::FrontendOptions fe;
-    fe.stdlib_dir = lang::resolve_stdlib_dir(MARIONETTE_STDLIB_DIR);
-    r->program = lang::check_file(r->sources, r->diagnostics, file, fe);
-    r->sequencer = std::make_unique<runtime::Sequencer>(r->program, r->sources, r->executor);
-    r->sequencer->run();
-    r->options.script = example + ".task";
-    r->options.include_wall_time = false;
+  static std::map<std::string, Recorded> runs;
+  Recorded& r = runs[example];
+  if (!r.run) {
+    r.run = bench::run_example(example);
+    r.options.script = example + ".task";
+    r.options.include_wall_time = false;
   }
-  return *r;
+  return r;
 }
 
 nlohmann::ordered_json data_of(const Recorded& r) {
-  return runtime::report_data(runtime::motion_json(r.sequencer->state(), r.sources, r.options));
+  return runtime::report_data(runtime::motion_json(r.state(), r.sources(), r.options));
 }
 
 void BM_MotionJson(benchmark::State& state, const std::string& example) {
   const Recorded& r = recorded(example);
-  for (auto _ : state) benchmark::DoNotOptimize(runtime::motion_json(r.sequencer->state(), r.sources, r.options));
+  for (auto _ : state) benchmark::DoNotOptimize(runtime::motion_json(r.state(), r.sources(), r.options));
 }
 
 void BM_ReportData(benchmark::State& state, const std::string& example) {
@@ -95,14 +85,12 @@ void BM_WriteGltf(benchmark::State& state, const std::string& example) {
 // `run --report` and `run --gltf` as they are written: straight from the run's records.
 void BM_ReportFromRun(benchmark::State& state, const std::string& example) {
   const Recorded& r = recorded(example);
-  write_loop(state,
-             [&](std::ostream& os) { runtime::write_report_html(os, r.sequencer->state(), r.sources, r.options); });
+  write_loop(state, [&](std::ostream& os) { runtime::write_report_html(os, r.state(), r.sources(), r.options); });
 }
 
 void BM_GltfFromRun(benchmark::State& state, const std::string& example) {
   const Recorded& r = recorded(example);
-  write_loop(state,
-             [&](std::ostream& os) { runtime::write_gltf(os, r.sequencer->state(), r.sources, r.options, true); });
+  write_loop(state, [&](std::ostream& os) { runtime::write_gltf(os, r.state(), r.sources(), r.options, true); });
 }
 
 #define REPORT_BENCHMARKS(name)                                                                               \

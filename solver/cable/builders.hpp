@@ -10,13 +10,7 @@ namespace marionette::cable {
 
 /// Effective stiffnesses given directly. Shear defaults to 0.3 EA unless set afterwards.
 inline EffectiveStiffness make_stiffness(double EA, double EI1, double EI2, double GJ, double linear_density) {
-  EffectiveStiffness s;
-  s.stretch = EA;
-  s.bend_1 = EI1;
-  s.bend_2 = EI2;
-  s.twist = GJ;
-  s.linear_density = linear_density;
-  return s;
+  return {.stretch = EA, .bend_1 = EI1, .bend_2 = EI2, .twist = GJ, .linear_density = linear_density};
 }
 
 /// A cable of one uniform segment.
@@ -35,15 +29,13 @@ inline CableSpec uniform_cable(std::string name, double length, const EffectiveS
 /// A clip on `cable` at arc length `s` with world (or group-frame) pose.
 inline ClipSpec make_clip(std::string name, int cable, double s, ClipType type, const Pose& pose, bool sliding = false,
                           int group = -1) {
-  ClipSpec c;
-  c.name = std::move(name);
-  c.cable = cable;
-  c.arc_length = s;
-  c.type = type;
-  c.pose = pose;
-  c.sliding = sliding;
-  c.group = group;
-  return c;
+  return {.name = std::move(name),
+          .cable = cable,
+          .arc_length = s,
+          .type = type,
+          .sliding = sliding,
+          .group = group,
+          .pose = pose};
 }
 
 }  // namespace marionette::cable

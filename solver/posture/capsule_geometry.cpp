@@ -145,15 +145,13 @@ CapsulePairDistance capsule_pair_distance(const LinkCapsule& first, const LinkCa
 
 CapsuleDistance capsule_capsule_distance(const LinkCapsule& capsule, const LinkCapsule& obstacle) {
   const CapsulePairDistance pair = capsule_pair_distance(capsule, obstacle);
-  CapsuleDistance out;
-  out.distance = pair.distance;
-  out.point_on_capsule = pair.point_on_first;
-  out.point_on_object = pair.point_on_second;
-  out.normal = pair.normal;
-  out.segment_parameter = pair.first_parameter;
-  out.gradient_a = pair.gradient_first_a;
-  out.gradient_b = pair.gradient_first_b;
-  return out;
+  return {.distance = pair.distance,
+          .point_on_capsule = pair.point_on_first,
+          .point_on_object = pair.point_on_second,
+          .normal = pair.normal,
+          .segment_parameter = pair.first_parameter,
+          .gradient_a = pair.gradient_first_a,
+          .gradient_b = pair.gradient_first_b};
 }
 
 }  // namespace marionette::posture

@@ -32,13 +32,11 @@ PostureSolver::PostureSolver(PostureSolver&&) noexcept = default;
 PostureSolver& PostureSolver::operator=(PostureSolver&&) noexcept = default;
 
 PostureStart warm_start(const PostureResult& previous) {
-  PostureStart s;
-  s.configuration = previous.configuration;
-  s.contact_variables = previous.contact_variables;
-  s.previous_configuration = previous.configuration;
-  s.quasi_newton_model = previous.quasi_newton_model;
-  s.qp_active_rows = previous.qp_active_rows;
-  return s;
+  return {.configuration = previous.configuration,
+          .contact_variables = previous.contact_variables,
+          .previous_configuration = previous.configuration,
+          .quasi_newton_model = previous.quasi_newton_model,
+          .qp_active_rows = previous.qp_active_rows};
 }
 
 namespace detail {
