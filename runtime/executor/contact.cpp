@@ -38,9 +38,9 @@ std::vector<geometry::Shape> contact_shapes(const Scene& s) {
         std::vector<Vector3d> vertices;
         vertices.reserve(mesh.value().vertices.size());
         for (const Vector3d& v : mesh.value().vertices) vertices.push_back(v + ev(g.at));
-        std::shared_ptr<const geometry::TriangleSurface> surface;
-        if (geometry::TriangleSurface::make(std::move(vertices), mesh.value().triangles, surface)) break;
-        add(geometry::Shape::mesh(std::move(surface)), g.name, g.friction);
+        auto surface = geometry::TriangleSurface::make(std::move(vertices), mesh.value().triangles);
+        if (!surface.ok()) break;
+        add(geometry::Shape::mesh(std::move(surface.value())), g.name, g.friction);
         break;
       }
     }

@@ -51,7 +51,7 @@ std::optional<Error> validate_contact(const NetworkSpec& spec) {
   if (!(c.slip > 0.0) || !std::isfinite(c.slip))
     return Error{"friction slip distance = " + fmt(c.slip) + " m is invalid (must be > 0)"};
   for (const geometry::Shape& s : c.shapes)
-    if (auto e = geometry::validate(s)) return Error{"contact " + *e};
+    if (auto e = geometry::validate(s)) return Error{"contact " + e->message};
   for (size_t k = 0; k < spec.cables.size(); ++k) {
     const double r = spec.cables[k].contact_radius;
     if (!(r >= 0.0) || !std::isfinite(r))

@@ -191,7 +191,7 @@ std::optional<Error> CableSolver::set_contact_shape(int index, const geometry::S
   if (shape.kind != old.kind)
     return Error{"contact shape '" + old.name + "' is a " + geometry::shape_kind_name(old.kind) + ", not a " +
                  geometry::shape_kind_name(shape.kind) + ": a moved shape keeps its kind"};
-  if (auto e = geometry::validate(shape)) return Error{"contact shape '" + old.name + "': " + *e};
+  if (auto e = geometry::validate(shape)) return Error{"contact shape '" + old.name + "': " + e->message};
   for (CableSolver& part : im.parts)
     if (auto e = part.set_contact_shape(index, shape)) return e;
   // A whole network (not in parts): re-solved when the shape acts on it before or after the move.

@@ -173,30 +173,31 @@ Shape Shape::mesh(std::shared_ptr<const TriangleSurface> surface, double frictio
   return s;
 }
 
-std::optional<std::string> validate(const Shape& s) {
+std::optional<Error> validate(const Shape& s) {
   const std::string what = std::string(shape_kind_name(s.kind)) + (s.name.empty() ? "" : " '" + s.name + "'");
   if (!s.center.allFinite() || !s.rotation.allFinite() || !s.half_size.allFinite() || !s.axis.allFinite() ||
       !std::isfinite(s.radius) || !std::isfinite(s.half_length) || !s.from.allFinite() || !s.to.allFinite())
-    return what + ": a non-finite value";
+    return Error{what + ": a non-finite value"};
   if (!(s.friction >= 0.0) || !std::isfinite(s.friction))
-    return what + ": friction coefficient " + std::to_string(s.friction) + " (must be >= 0)";
+    return Error{what + ": friction coefficient " + std::to_string(s.friction) + " (must be >= 0)"};
   switch (s.kind) {
     case ShapeKind::Plane:
     case ShapeKind::Cylinder:
-      if (std::abs(s.axis.norm() - 1.0) > 1e-9) return what + ": its normal/axis is not a unit vector";
+      if (std::abs(s.axis.norm() - 1.0) > 1e-9) return Error{what + ": its normal/axis is not a unit vector"};
       if (s.kind == ShapeKind::Cylinder && !(s.radius > 0.0 && s.half_length > 0.0))
-        return what + ": radius and length must be > 0";
+        return Error{what + ": radius and length must be > 0"};
       break;
     case ShapeKind::Box:
-      if (!(s.half_size.array() > 0.0).all()) return what + ": every edge length must be > 0";
-      if (!(s.rotation.transpose() * s.rotation).isIdentity(1e-9)) return what + ": its rotation is not orthonormal";
+      if (!(s.half_size.array() > 0.0).all()) return Error{what + ": every edge length must be > 0"};
+      if (!(s.rotation.transpose() * s.rotation).isIdentity(1e-9))
+        return Error{what + ": its rotation is not orthonormal"};
       break;
     case ShapeKind::Sphere:
     case ShapeKind::Capsule:
-      if (!(s.radius > 0.0)) return what + ": radius must be > 0";
+      if (!(s.radius > 0.0)) return Error{what + ": radius must be > 0"};
       break;
     case ShapeKind::Mesh:
-      if (!s.surface) return what + ": no triangles";
+      if (!s.surface) return Error{what + ": no triangles"};
       break;
   }
   return std::nullopt;

@@ -50,7 +50,7 @@ struct Shape {
 };
 
 /// A shape's invalid value, named (empty: valid).
-std::optional<std::string> validate(const Shape& shape);
+std::optional<Error> validate(const Shape& shape);
 
 /// Signed distance of a point to a shape's surface (negative inside), its gradient (the outward
 /// unit normal at the closest surface point) and its Hessian.

@@ -49,18 +49,17 @@ Nearest nearest_on_triangle(const Vector3d& p, const Vector3d& a, const Vector3d
 
 }  // namespace
 
-std::optional<std::string> TriangleSurface::make(std::vector<Vector3d> vertices,
-                                                 const std::vector<std::array<std::uint32_t, 3>>& triangles,
-                                                 std::shared_ptr<const TriangleSurface>& out) {
+Result<std::shared_ptr<const TriangleSurface>> TriangleSurface::make(
+    std::vector<Vector3d> vertices, const std::vector<std::array<std::uint32_t, 3>>& triangles) {
   auto s = std::make_shared<TriangleSurface>();
   for (const Vector3d& v : vertices)
-    if (!v.allFinite()) return "a vertex with a non-finite coordinate";
+    if (!v.allFinite()) return Error{"a vertex with a non-finite coordinate"};
   s->vertices_ = std::move(vertices);
   const auto nv = s->vertices_.size();
   for (const auto& t : triangles) {
     for (std::uint32_t i : t)
       if (i >= nv)
-        return "a triangle with vertex index " + std::to_string(i) + " (" + std::to_string(nv) + " vertices)";
+        return Error{"a triangle with vertex index " + std::to_string(i) + " (" + std::to_string(nv) + " vertices)"};
     const Vector3d& a = s->vertices_[t[0]];
     const Vector3d n = (s->vertices_[t[1]] - a).cross(s->vertices_[t[2]] - a);
     if (!(n.norm() > kTiny * std::max(1.0, a.norm()))) continue;  // degenerate: no face, no normal
@@ -69,7 +68,7 @@ std::optional<std::string> TriangleSurface::make(std::vector<Vector3d> vertices,
     tri.normal = n.normalized();
     s->tris_.push_back(tri);
   }
-  if (s->tris_.empty()) return "no triangle with an area";
+  if (s->tris_.empty()) return Error{"no triangle with an area"};
   // Pseudo-normals: edges by the sum of their triangles' normals, vertices angle-weighted.
   std::map<std::pair<int, int>, std::vector<int>> edge_tris;
   for (std::size_t t = 0; t < s->tris_.size(); ++t)
@@ -101,8 +100,7 @@ std::optional<std::string> TriangleSurface::make(std::vector<Vector3d> vertices,
   s->nodes_.reserve(2 * s->tris_.size() / kLeafSize + 2);
   s->build(0, static_cast<int>(s->tris_.size()));
   s->bounds_ = s->nodes_[0].box;
-  out = std::move(s);
-  return std::nullopt;
+  return std::shared_ptr<const TriangleSurface>(std::move(s));
 }
 
 int TriangleSurface::build(int first, int count) {

@@ -18,6 +18,8 @@
 #include <string>
 #include <vector>
 
+#include "solver/common/result.hpp"
+
 namespace marionette::geometry {
 
 struct Proximity;
@@ -26,9 +28,8 @@ class TriangleSurface {
  public:
   /// Vertices in world coordinates [m]; triangles as vertex indices. Checked: indices in range,
   /// finite vertices, at least one triangle with an area (degenerate triangles are skipped).
-  static std::optional<std::string> make(std::vector<Eigen::Vector3d> vertices,
-                                         const std::vector<std::array<std::uint32_t, 3>>& triangles,
-                                         std::shared_ptr<const TriangleSurface>& out);
+  static Result<std::shared_ptr<const TriangleSurface>> make(
+      std::vector<Eigen::Vector3d> vertices, const std::vector<std::array<std::uint32_t, 3>>& triangles);
 
   /// Signed distance, normal (gradient) and Hessian at p (see the header comment for the sign).
   Proximity distance(const Eigen::Vector3d& p) const;

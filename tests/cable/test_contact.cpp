@@ -427,8 +427,9 @@ TEST(Contact, AClosedMeshHoldsACableAsTheSolidItTriangulates) {
     t.push_back({std::uint32_t(q[0]), std::uint32_t(q[1]), std::uint32_t(q[2])});
     t.push_back({std::uint32_t(q[0]), std::uint32_t(q[2]), std::uint32_t(q[3])});
   }
-  std::shared_ptr<const marionette::geometry::TriangleSurface> surface;
-  ASSERT_FALSE(marionette::geometry::TriangleSurface::make(v, t, surface).has_value());
+  const auto mesh = marionette::geometry::TriangleSurface::make(v, t);
+  ASSERT_TRUE(mesh.ok()) << mesh.error().message;
+  const std::shared_ptr<const marionette::geometry::TriangleSurface> surface = mesh.value();
   auto solve_on = [&](const Shape& block) {
     NetworkSpec net;
     net.cables.push_back(uniform_cable("lead", 1.5, bundle(), 150));

@@ -79,7 +79,7 @@ TEST(GeometryShapes, InvalidShapesAreNamed) {
   Shape b = Shape::box(Vector3d::Zero(), Vector3d(1, 0, 1));
   b.name = "tray";
   ASSERT_TRUE(validate(b).has_value());
-  EXPECT_NE(validate(b)->find("box 'tray'"), std::string::npos);
+  EXPECT_NE(validate(b)->message.find("box 'tray'"), std::string::npos);
   EXPECT_TRUE(validate(Shape::sphere(Vector3d::Zero(), 1.0, -0.1)).has_value());
   EXPECT_FALSE(validate(Shape::cylinder(Vector3d::Zero(), Vector3d::UnitX(), 0.1, 0.2, 0.3)).has_value());
 }

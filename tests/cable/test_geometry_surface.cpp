@@ -18,10 +18,9 @@ using Triangles = std::vector<std::array<std::uint32_t, 3>>;
 namespace {
 
 std::shared_ptr<const TriangleSurface> surface(std::vector<Vector3d> v, const Triangles& t) {
-  std::shared_ptr<const TriangleSurface> s;
-  const auto error = TriangleSurface::make(std::move(v), t, s);
-  EXPECT_FALSE(error.has_value()) << *error;
-  return s;
+  auto s = TriangleSurface::make(std::move(v), t);
+  EXPECT_TRUE(s.ok()) << s.error().message;
+  return s.ok() ? s.value() : nullptr;
 }
 
 /// The box centre c, half sizes h as 12 outward-wound triangles.
@@ -133,18 +132,17 @@ TEST(GeometrySurface, AnOpenSheetIsOneSidedOverItsFacesAndUnsignedBeyondItsEdges
 }
 
 TEST(GeometrySurface, BadMeshesAreNamed) {
-  std::shared_ptr<const TriangleSurface> s;
-  auto e = TriangleSurface::make({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, {{0, 1, 3}}, s);
-  ASSERT_TRUE(e.has_value());
-  EXPECT_NE(e->find("vertex index 3 (3 vertices)"), std::string::npos) << *e;
-  e = TriangleSurface::make({{0, 0, 0}, {1, 0, 0}, {2, 0, 0}}, {{0, 1, 2}}, s);
-  ASSERT_TRUE(e.has_value());
-  EXPECT_NE(e->find("no triangle with an area"), std::string::npos) << *e;
-  e = TriangleSurface::make({{0, 0, NAN}, {1, 0, 0}, {0, 1, 0}}, {{0, 1, 2}}, s);
-  ASSERT_TRUE(e.has_value());
-  EXPECT_NE(e->find("non-finite"), std::string::npos) << *e;
+  auto e = TriangleSurface::make({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, {{0, 1, 3}});
+  ASSERT_FALSE(e.ok());
+  EXPECT_NE(e.error().message.find("vertex index 3 (3 vertices)"), std::string::npos) << e.error().message;
+  e = TriangleSurface::make({{0, 0, 0}, {1, 0, 0}, {2, 0, 0}}, {{0, 1, 2}});
+  ASSERT_FALSE(e.ok());
+  EXPECT_NE(e.error().message.find("no triangle with an area"), std::string::npos) << e.error().message;
+  e = TriangleSurface::make({{0, 0, NAN}, {1, 0, 0}, {0, 1, 0}}, {{0, 1, 2}});
+  ASSERT_FALSE(e.ok());
+  EXPECT_NE(e.error().message.find("non-finite"), std::string::npos) << e.error().message;
   Shape none = Shape::mesh(nullptr);
   none.name = "cab";
   ASSERT_TRUE(validate(none).has_value());
-  EXPECT_NE(validate(none)->find("mesh 'cab'"), std::string::npos);
+  EXPECT_NE(validate(none)->message.find("mesh 'cab'"), std::string::npos);
 }
