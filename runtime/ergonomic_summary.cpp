@@ -34,60 +34,21 @@ const char* reba_action(const std::string& risk) {
   return "action level 4, action necessary now";
 }
 
-// The worst of each method over one manikin's frames, and where.
+// The worst of each method over one manikin's frames, and the frames of a wait longer than a
+// minute that were assessed as static work although the manikin was not declared so.
 struct Worst {
-  bool any = false;
-  int rula = 0, rula_action = 0;
-  std::string rula_side;
-  std::size_t rula_frame = 0;
-  int reba = 0;
-  std::string reba_risk;
-  std::size_t reba_frame = 0;
-  double capable = 101.0, capable_women = 101.0;
-  std::string capable_joint, capable_joint_women, population;
-  std::size_t capable_frame = 0, capable_women_frame = 0;
-  double l4l5 = -1.0;
-  std::size_t l4l5_frame = 0;
-  int static_frames = 0;  // frames assessed as static work although not declared so (a long wait)
+  ErgonomicPeaks peaks;
+  int static_frames = 0;
 };
 
 Worst worst_of(const RunState& st, std::uint32_t manikin) {
   Worst w;
+  w.peaks = ergonomic_peaks(st, 0, st.frames.size(), manikin);
   const WorkPattern declared = st.scene.manikins[manikin].work;
-  for (std::size_t f = 0; f < st.frames.size(); ++f)
-    for (const ManikinFrame& m : st.frames[f]->manikins) {
-      if (m.manikin != manikin || !m.ergonomics) continue;
-      const ErgonomicsFrame& e = *m.ergonomics;
-      w.any = true;
-      if (e.rula() > w.rula) {
-        const bool right = e.rula_right >= e.rula_left;
-        w.rula = e.rula();
-        w.rula_side = right ? "right" : "left";
-        w.rula_action = right ? e.rula_action_right : e.rula_action_left;
-        w.rula_frame = f;
-      }
-      if (e.reba > w.reba) {
-        w.reba = e.reba;
-        w.reba_risk = e.reba_risk;
-        w.reba_frame = f;
-      }
-      if (e.min_percent_capable < w.capable) {
-        w.capable = e.min_percent_capable;
-        w.capable_joint = e.limiting_joint;
-        w.capable_frame = f;
-        w.population = e.population;
-      }
-      if (e.min_percent_capable_women < w.capable_women) {
-        w.capable_women = e.min_percent_capable_women;
-        w.capable_joint_women = e.limiting_joint_women;
-        w.capable_women_frame = f;
-      }
-      if (e.l4l5_compression > w.l4l5) {
-        w.l4l5 = e.l4l5_compression;
-        w.l4l5_frame = f;
-      }
-      if (e.static_hold && declared != WorkPattern::static_hold) ++w.static_frames;
-    }
+  for (const auto& frame : st.frames)
+    for (const ManikinFrame& m : frame->manikins)
+      if (m.manikin == manikin && m.ergonomics && m.ergonomics->static_hold && declared != WorkPattern::static_hold)
+        ++w.static_frames;
   return w;
 }
 
@@ -98,6 +59,47 @@ std::string capable_line(double percent, const std::string& population, const st
 }
 
 }  // namespace
+
+void ErgonomicPeaks::add(const ErgonomicsFrame& e, std::size_t frame, std::uint32_t manikin) {
+  const Where here{frame, manikin};
+  any = true;
+  if (e.rula() > rula) {
+    const bool right = e.rula_right >= e.rula_left;
+    rula = e.rula();
+    rula_side = right ? "right" : "left";
+    rula_action = right ? e.rula_action_right : e.rula_action_left;
+    rula_at = here;
+  }
+  if (e.reba > reba) {
+    reba = e.reba;
+    reba_risk = e.reba_risk;
+    reba_at = here;
+  }
+  if (e.min_percent_capable < capable) {
+    capable = e.min_percent_capable;
+    capable_joint = e.limiting_joint;
+    population = e.population;
+    capable_at = here;
+  }
+  if (e.population != "women" && e.min_percent_capable_women < capable_women) {
+    capable_women = e.min_percent_capable_women;
+    capable_joint_women = e.limiting_joint_women;
+    capable_women_at = here;
+  }
+  if (e.l4l5_compression > l4l5) {
+    l4l5 = e.l4l5_compression;
+    l4l5_at = here;
+  }
+}
+
+ErgonomicPeaks ergonomic_peaks(const RunState& st, std::size_t first, std::size_t end,
+                               std::optional<std::uint32_t> manikin) {
+  ErgonomicPeaks p;
+  for (std::size_t f = first; f < end && f < st.frames.size(); ++f)
+    for (const ManikinFrame& m : st.frames[f]->manikins)
+      if (m.ergonomics && (!manikin || m.manikin == *manikin)) p.add(*m.ergonomics, f, m.manikin);
+  return p;
+}
 
 std::string frame_label(const RunState& st, std::size_t frame) {
   if (frame >= st.frames.size()) return "";
@@ -116,7 +118,8 @@ std::string ergonomic_verdict(const RunState& st) {
   std::ostringstream out;
   bool header = false;
   for (std::uint32_t m = 0; m < st.scene.manikins.size(); ++m) {
-    const Worst w = worst_of(st, m);
+    const Worst worst = worst_of(st, m);
+    const ErgonomicPeaks& w = worst.peaks;
     if (!w.any) continue;
     if (!header) out << "ergonomic verdict (the worst frame of the run; docs/ergonomics.md):\n";
     header = true;
@@ -125,20 +128,23 @@ std::string ergonomic_verdict(const RunState& st) {
     if (st.scene.manikins.size() > 1) out << "  manikin " << spec.name << ":\n";
     auto at = [&](std::size_t frame) { return "  (" + frame_label(st, frame) + ")"; };
     out << indent << "RULA " << w.rula << " (" << w.rula_side << " side): action level " << w.rula_action << ", "
-        << rula_action(w.rula_action) << at(w.rula_frame) << "\n";
+        << rula_action(w.rula_action) << at(w.rula_at.frame) << "\n";
     out << indent << "REBA " << w.reba << ": " << w.reba_risk << " risk, " << reba_action(w.reba_risk)
-        << at(w.reba_frame) << "\n";
-    if (w.population != "women")
-      out << indent << "strength: " << capable_line(w.capable, w.population, w.capable_joint) << at(w.capable_frame)
+        << at(w.reba_at.frame) << "\n";
+    // A woman's own figure is women's; a man's is followed by women's against the same loads.
+    const bool woman = w.population == "women";
+    if (!woman)
+      out << indent << "strength: " << capable_line(w.capable, w.population, w.capable_joint) << at(w.capable_at.frame)
           << "\n";
-    out << indent << "strength: " << capable_line(w.capable_women, "women", w.capable_joint_women);
-    if (w.capable_women < strength.upper)
+    const double women = woman ? w.capable : w.capable_women;
+    out << indent << "strength: " << capable_line(women, "women", woman ? w.capable_joint : w.capable_joint_women);
+    if (women < strength.upper)
       out << ": beyond the upper limit (" << digits(strength.upper, 3) << " % of women)";
-    else if (w.capable_women < strength.design)
+    else if (women < strength.design)
       out << ": below the design limit (" << digits(strength.design, 3) << " % of women)";
     else
       out << ": within the design limit (" << digits(strength.design, 3) << " % of women)";
-    out << at(w.capable_women_frame) << "\n";
+    out << at(woman ? w.capable_at.frame : w.capable_women_at.frame) << "\n";
     out << indent << "L4/L5 compression " << digits(w.l4l5, 4) << " N: ";
     if (w.l4l5 > low_back.maximum_limit)
       out << "above the NIOSH maximum permissible limit (" << digits(low_back.maximum_limit, 4) << " N)";
@@ -147,11 +153,11 @@ std::string ergonomic_verdict(const RunState& st) {
           << digits(low_back.maximum_limit, 4) << " N)";
     else
       out << "below the NIOSH action limit (" << digits(low_back.action_limit, 4) << " N)";
-    out << at(w.l4l5_frame) << "\n";
+    out << at(w.l4l5_at.frame) << "\n";
     out << indent << "task factors: work " << work_pattern_word(spec.work) << ", coupling "
         << hand_coupling_word(spec.coupling);
-    if (w.static_frames > 0)
-      out << "; " << w.static_frames << (w.static_frames == 1 ? " frame" : " frames")
+    if (worst.static_frames > 0)
+      out << "; " << worst.static_frames << (worst.static_frames == 1 ? " frame" : " frames")
           << " of a wait longer than 1 min assessed as static work";
     out << "\n";
   }

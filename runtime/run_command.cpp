@@ -52,15 +52,8 @@ struct FramePeaks {
   std::string clip;
   std::optional<double> margin;  // the smallest balance margin (m)
   std::string margin_manikin;
-  // The ergonomic verdicts' worst (docs/ergonomics.md), when the frames have
-  // them.
-  int rula = 0, reba = 0, rula_action = 0;
-  std::string rula_where, reba_risk;  // "right" / "left" (and the manikin with
-                                      // several); REBA's risk level
-  double min_capable = 101.0, l4l5 = -1.0;
-  std::string capable_joint, population;  // population: "men" / "women" (and the manikin with several)
-  double min_capable_women = 101.0;       // the same for women, where the manikin is a man
-  std::string capable_joint_women;
+  // The ergonomic verdicts' worst (docs/ergonomics.md), when the frames have them.
+  ErgonomicPeaks ergonomics;
   // The largest load the cables lying on a body part put on it (docs/coupling.md, "Body contact").
   double body_force = -1.0;
   std::string body_part;  // "op.left_forearm"
@@ -87,30 +80,6 @@ FramePeaks peaks_over(const RunState& st, std::size_t first, std::size_t end) {
           p.load = std::abs(m.joint_loads[j]);
           p.joint = joint_label(st, m.manikin, j);
         }
-    for (const ManikinFrame& m : fr.manikins) {
-      if (!m.ergonomics) continue;
-      const ErgonomicsFrame& e = *m.ergonomics;
-      const std::string who = st.scene.manikins.size() > 1 ? st.scene.manikins.at(m.manikin).name + " " : "";
-      if (e.rula() > p.rula) {
-        p.rula = e.rula();
-        p.rula_where = who + (e.rula_right >= e.rula_left ? "right" : "left");
-        p.rula_action = e.rula_right >= e.rula_left ? e.rula_action_right : e.rula_action_left;
-      }
-      if (e.reba > p.reba) {
-        p.reba = e.reba;
-        p.reba_risk = who + e.reba_risk;
-      }
-      if (e.min_percent_capable < p.min_capable) {
-        p.min_capable = e.min_percent_capable;
-        p.capable_joint = e.limiting_joint.empty() ? "" : who + e.limiting_joint;
-        p.population = who + e.population;
-      }
-      if (e.population != "women" && e.min_percent_capable_women < p.min_capable_women) {
-        p.min_capable_women = e.min_percent_capable_women;
-        p.capable_joint_women = e.limiting_joint_women.empty() ? "" : who + e.limiting_joint_women;
-      }
-      p.l4l5 = std::max(p.l4l5, e.l4l5_compression);
-    }
     for (const ManikinFrame& m : fr.manikins)
       for (const ExternalLoadRecord& l : m.external_loads) {
         if (l.kind != "cable_contact") continue;
@@ -129,6 +98,7 @@ FramePeaks peaks_over(const RunState& st, std::size_t first, std::size_t end) {
         p.clip = st.scene.clip_name(c.clip);
       }
   }
+  p.ergonomics = ergonomic_peaks(st, first, end);
   return p;
 }
 
@@ -211,14 +181,21 @@ std::string operation_summary(const RunState& st, const lang::SourceManager& sou
       peaks << "  cable on body " << format_number({p.body_force, lang::Dimension::of_force()}) << " " << p.body_part;
     if (p.margin)
       peaks << "  balance margin " << p.margin_manikin << format_number({*p.margin, lang::Dimension::of_length()});
-    if (p.rula > 0) {
-      peaks << "  RULA " << p.rula << " (" << p.rula_where << ", action level " << p.rula_action << ")  REBA " << p.reba
-            << " (" << p.reba_risk << ")  capable " << p.population << " " << three_digits(p.min_capable) << " %"
-            << (p.capable_joint.empty() ? "" : " " + p.capable_joint);
-      if (p.min_capable_women <= 100.0)
-        peaks << ", women " << three_digits(p.min_capable_women) << " %"
-              << (p.capable_joint_women.empty() ? "" : " " + p.capable_joint_women);
-      peaks << "  L4/L5 " << format_number({p.l4l5, lang::Dimension::of_force()});
+    if (const ErgonomicPeaks& e = p.ergonomics; e.rula > 0) {
+      // "op " before a name where the scene has several manikins.
+      auto who = [&](const ErgonomicPeaks::Where& at) {
+        return st.scene.manikins.size() > 1 ? st.scene.manikins.at(at.manikin).name + " " : std::string();
+      };
+      auto joint = [&](const ErgonomicPeaks::Where& at, const std::string& name) {
+        return name.empty() ? std::string() : " " + who(at) + name;
+      };
+      peaks << "  RULA " << e.rula << " (" << who(e.rula_at) << e.rula_side << ", action level " << e.rula_action
+            << ")  REBA " << e.reba << " (" << who(e.reba_at) << e.reba_risk << ")  capable " << who(e.capable_at)
+            << e.population << " " << three_digits(e.capable) << " %" << joint(e.capable_at, e.capable_joint);
+      if (e.capable_women <= 100.0)
+        peaks << ", women " << three_digits(e.capable_women) << " %"
+              << joint(e.capable_women_at, e.capable_joint_women);
+      peaks << "  L4/L5 " << format_number({e.l4l5, lang::Dimension::of_force()});
     }
     line += peaks.str();
   }
