@@ -8,6 +8,7 @@
 #include <set>
 #include <sstream>
 
+#include "runtime/ergonomic_summary.hpp"
 #include "runtime/operation.hpp"
 
 namespace marionette::runtime {
@@ -145,26 +146,17 @@ Result<GoldenTolerance> parse_golden_tolerance(const std::string& text) {
 // compression (within the tolerance).
 static nlohmann::json ergonomic_verdicts(const RunState& state, const OperationRecord& r) {
   nlohmann::json out = nlohmann::json::object();
-  for (std::size_t f = r.first_frame; f < r.first_frame + r.frame_count && f < state.frames.size(); ++f)
-    for (const ManikinFrame& m : state.frames[f]->manikins) {
-      if (!m.ergonomics || m.manikin >= state.scene.manikins.size()) continue;
-      const ErgonomicsFrame& e = *m.ergonomics;
-      nlohmann::json& v = out[state.scene.manikins[m.manikin].name];
-      if (v.is_null())
-        v = {{"peak_rula", 0},
-             {"peak_reba", 0},
-             {"min_percent_capable", 100.0},
-             {"min_percent_capable_women", 100.0},
-             {"peak_l4l5_compression", 0.0}};
-      v["peak_rula"] = std::max(v["peak_rula"].get<int>(), e.rula());
-      v["peak_reba"] = std::max(v["peak_reba"].get<int>(), e.reba);
-      v["min_percent_capable"] =
-          std::min(v["min_percent_capable"].get<double>(), round_decimals(e.min_percent_capable, 1));
-      v["min_percent_capable_women"] =
-          std::min(v["min_percent_capable_women"].get<double>(), round_decimals(e.min_percent_capable_women, 1));
-      v["peak_l4l5_compression"] =
-          std::max(v["peak_l4l5_compression"].get<double>(), round_significant(e.l4l5_compression));
-    }
+  for (std::uint32_t m = 0; m < state.scene.manikins.size(); ++m) {
+    const ErgonomicPeaks p = ergonomic_peaks(state, r.first_frame, r.first_frame + r.frame_count, m);
+    if (!p.any) continue;
+    // A woman's own figure is women's (the same strengths against the same loads).
+    const double women = p.population == "women" ? p.capable : p.capable_women;
+    out[state.scene.manikins[m].name] = {{"peak_rula", p.rula},
+                                         {"peak_reba", p.reba},
+                                         {"min_percent_capable", round_decimals(std::min(100.0, p.capable), 1)},
+                                         {"min_percent_capable_women", round_decimals(std::min(100.0, women), 1)},
+                                         {"peak_l4l5_compression", round_significant(std::max(0.0, p.l4l5))}};
+  }
   return out;
 }
 
