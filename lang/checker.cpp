@@ -1,8 +1,8 @@
-// The checker's entry points (lang/checker.hpp). The passes are in lang/checker/ (internal.hpp
+// The checker's entry points (lang/checker.hpp). The passes are in lang/checker/ (internal/checker.hpp
 // lists them); this file runs them over a program or a REPL line.
 #include "lang/checker.hpp"
 
-#include "lang/checker/internal.hpp"
+#include "lang/checker/internal/checker.hpp"
 
 namespace marionette::lang {
 

@@ -1,8 +1,8 @@
 // The parser's entry points and its core: tokens, diagnostics (with the lexer's, in source order),
-// resynchronisation, nesting limits. The grammar areas are in lang/parser/ (internal.hpp).
+// resynchronisation, nesting limits. The grammar areas are in lang/parser/ (internal/parser.hpp).
 #include "lang/parser.hpp"
 
-#include "lang/parser/internal.hpp"
+#include "lang/parser/internal/parser.hpp"
 
 namespace marionette::lang {
 

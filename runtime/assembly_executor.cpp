@@ -5,7 +5,7 @@
 
 #include <chrono>
 
-#include "runtime/executor/executor_impl.hpp"
+#include "runtime/executor/internal/executor_impl.hpp"
 
 namespace marionette::runtime {
 
@@ -58,7 +58,7 @@ void AssemblyExecutor::Impl::begin_common(const Operation& operation, const Exec
 BeginResult AssemblyExecutor::begin(const Operation& operation, const ExecutionContext& context) {
   Impl& I = *impl_;
   I.begin_common(operation, context);
-  // The operation family's Impl::begin overload (runtime/executor/executor_impl.hpp).
+  // The operation family's Impl::begin overload (runtime/executor/internal/executor_impl.hpp).
   return std::visit([&](const auto& k) { return I.begin(k, context); }, operation.kind);
 }
 

@@ -67,7 +67,7 @@ class Interpreter {
   // runtime/interpreter/builtins.cpp), in table order.
   static std::vector<lang::BuiltinId> implemented_builtins();
 
-  // One evaluation against one RunState: defined in the private runtime/interpreter/eval.hpp (its
+  // One evaluation against one RunState: defined in the private runtime/interpreter/internal/eval.hpp (its
   // parts, free functions among them, name it; nothing outside runtime/interpreter* does).
   class Eval;
 

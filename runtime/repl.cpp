@@ -10,7 +10,7 @@
 #include "lang/checker.hpp"
 #include "lang/commands.hpp"
 #include "runtime/error.hpp"
-#include "runtime/repl_show.hpp"
+#include "runtime/internal/repl_show.hpp"
 #include "runtime/run_command.hpp"
 
 #ifndef MARIONETTE_STDLIB_DIR

@@ -1,5 +1,5 @@
-// The REPL's `show`: the values of the last frame, with their units (runtime/repl_show.hpp).
-#include "runtime/repl_show.hpp"
+// The REPL's `show`: the values of the last frame, with their units (runtime/internal/repl_show.hpp).
+#include "runtime/internal/repl_show.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,5 +1,5 @@
 // Calls of built-ins (lang/builtins.hpp): one function per kind of built-in.
-#include "lang/checker/internal.hpp"
+#include "lang/checker/internal/checker.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,6 +1,6 @@
 // Calls of procs and of overrides (`material(E: ...)`), named and positional arguments, the
 // recursion check over the call graph.
-#include "lang/checker/internal.hpp"
+#include "lang/checker/internal/checker.hpp"
 
 #include <functional>
 

@@ -1,6 +1,6 @@
 // Declarations of the scene: their properties against the schema (schema.cpp), the forms of
 // materials and surfaces, cables with their segments and clips, clip groups.
-#include "lang/checker/internal.hpp"
+#include "lang/checker/internal/checker.hpp"
 
 #include <algorithm>
 #include <filesystem>

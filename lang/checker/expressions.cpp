@@ -1,5 +1,5 @@
 // Expressions: types, dimensions and constant values; what a context expects of a value.
-#include "lang/checker/internal.hpp"
+#include "lang/checker/internal/checker.hpp"
 
 #include <algorithm>
 #include <cmath>

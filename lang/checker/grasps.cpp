@@ -1,6 +1,6 @@
 // The grasp / release analysis: which hands have grasped (or supported on) something before a
 // release, along the top level and the tasks, through the procs they call.
-#include "lang/checker/internal.hpp"
+#include "lang/checker/internal/checker.hpp"
 
 #include <functional>
 

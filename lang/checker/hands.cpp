@@ -4,7 +4,7 @@
 // before it, wherever the order is certain: straight-line instructions of the task bodies. After an
 // `if`, a `for` or a proc call the state of every hand is unknown until it is set again (a grasp,
 // a support, a release, a `reset`).
-#include "lang/checker/internal.hpp"
+#include "lang/checker/internal/checker.hpp"
 
 #include <map>
 

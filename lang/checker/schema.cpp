@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "lang/checker/internal.hpp"
+#include "lang/checker/internal/checker.hpp"
 
 namespace marionette::lang::check {
 

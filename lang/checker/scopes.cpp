@@ -1,6 +1,6 @@
 // Symbols, scopes and modules: the built-in scope, imports, hoisting of declarations, procs
 // and tasks, name lookup with its did-you-mean.
-#include "lang/checker/internal.hpp"
+#include "lang/checker/internal/checker.hpp"
 
 #include <algorithm>
 

@@ -1,5 +1,5 @@
 // Statements and instructions: the types of their operands, blocks and their scopes.
-#include "lang/checker/internal.hpp"
+#include "lang/checker/internal/checker.hpp"
 
 #include "lang/limits.hpp"
 #include "lang/units.hpp"

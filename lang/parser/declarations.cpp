@@ -1,6 +1,6 @@
 // The parser's declarations: a declaration keyword, its name and its properties (against
 // lang/syntax_schema.hpp), inline or in a block.
-#include "lang/parser/internal.hpp"
+#include "lang/parser/internal/parser.hpp"
 
 namespace marionette::lang::parsing {
 

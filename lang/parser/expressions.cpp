@@ -1,6 +1,6 @@
 // The parser's expressions (precedence climbing: binary, prefix, postfix, primary; calls,
 // lists, directions) and unit expressions.
-#include "lang/parser/internal.hpp"
+#include "lang/parser/internal/parser.hpp"
 
 namespace marionette::lang::parsing {
 

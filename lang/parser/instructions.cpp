@@ -5,7 +5,7 @@
 #include <stdexcept>
 #include <utility>
 
-#include "lang/parser/internal.hpp"
+#include "lang/parser/internal/parser.hpp"
 
 namespace marionette::lang::parsing {
 

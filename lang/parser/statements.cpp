@@ -1,6 +1,6 @@
 // The parser's statements: statement lists and blocks, task / proc / let / for / if / print /
 // expect, and the helpers the instructions share (parser/instructions.cpp).
-#include "lang/parser/internal.hpp"
+#include "lang/parser/internal/parser.hpp"
 
 namespace marionette::lang::parsing {
 

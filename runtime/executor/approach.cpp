@@ -9,7 +9,7 @@
 #include <cmath>
 #include <optional>
 
-#include "runtime/executor/executor_impl.hpp"
+#include "runtime/executor/internal/executor_impl.hpp"
 #include "solver/planning/approach_planner.hpp"
 
 namespace marionette::runtime {

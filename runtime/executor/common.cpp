@@ -1,9 +1,9 @@
 // The coupled executor's shared helpers (conversions, frames, formatting) and the Impl's queries and
-// cable state: who holds what, the marks held or free, the cable log (runtime/executor/executor_impl.hpp).
+// cable state: who holds what, the marks held or free, the cable log (runtime/executor/internal/executor_impl.hpp).
 #include <algorithm>
 #include <sstream>
 
-#include "runtime/executor/executor_impl.hpp"
+#include "runtime/executor/internal/executor_impl.hpp"
 
 namespace marionette::runtime::exec {
 

@@ -3,7 +3,7 @@
 // contact forces of a frame.
 #include <algorithm>
 
-#include "runtime/executor/executor_impl.hpp"
+#include "runtime/executor/internal/executor_impl.hpp"
 #include "solver/manikin/kinematics.hpp"
 #include "solver/posture/triangle_mesh.hpp"
 

@@ -1,7 +1,7 @@
 // The coupled executor's one-frame and no-frame operations: `wait` and `look at` (one frame, as a
 // support without `at` and a foot on a surface: OpKind::single), `feedback`, `feet` and `reset`
 // (no frame of their own: OpKind::instant).
-#include "runtime/executor/executor_impl.hpp"
+#include "runtime/executor/internal/executor_impl.hpp"
 
 namespace marionette::runtime {
 

@@ -2,7 +2,7 @@
 // statistics, and the cable-through-solid warning.
 #include <algorithm>
 
-#include "runtime/executor/executor_impl.hpp"
+#include "runtime/executor/internal/executor_impl.hpp"
 
 namespace marionette::runtime {
 

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <filesystem>
 
-#include "runtime/executor/executor_impl.hpp"
+#include "runtime/executor/internal/executor_impl.hpp"
 #include "solver/cable/builders.hpp"
 
 #ifndef MARIONETTE_STDLIB_DIR

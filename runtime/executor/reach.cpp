@@ -2,7 +2,7 @@
 // guided ever closer to the straight line, and holds it from the last frame on.
 #include <algorithm>
 
-#include "runtime/executor/executor_impl.hpp"
+#include "runtime/executor/internal/executor_impl.hpp"
 
 namespace marionette::runtime {
 

@@ -1,6 +1,6 @@
 // The coupled executor's `release`: the hand lets go gradually; over the release frames the load it
 // felt falls linearly to zero while the hand is free.
-#include "runtime/executor/executor_impl.hpp"
+#include "runtime/executor/internal/executor_impl.hpp"
 
 namespace marionette::runtime {
 

@@ -3,8 +3,7 @@
 // that rolled away from its clip point, a gaze that could not be kept.
 #include <algorithm>
 
-#include "runtime/executor/executor_impl.hpp"
-#include "solver/posture/posture_evaluator.hpp"
+#include "runtime/executor/internal/executor_impl.hpp"
 
 namespace marionette::runtime {
 
@@ -66,8 +65,8 @@ std::string AssemblyExecutor::Impl::beyond_the_feet() const {
       const FootPlace& fp = b.feet[static_cast<std::size_t>(f)];
       feet +=
           0.5 * Vector3d(fp.x, fp.y, b.foot_floor[static_cast<std::size_t>(f)].value_or(scene->floor_z.value_or(0.0)));
-      span = std::max(span, posture::detail::max_frame_distance(model, model.frame_index(sole_frame(f)).value(),
-                                                                model.frame_index(grip_frame(g.hand)).value()));
+      span = std::max(span, model.max_frame_distance(model.frame_index(sole_frame(f)).value(),
+                                                     model.frame_index(grip_frame(g.hand)).value()));
     }
     const double d = (g.point - feet).norm();
     const double height = g.point.z() - feet.z();

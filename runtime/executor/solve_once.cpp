@@ -3,7 +3,7 @@
 // fixed point (or the postures alone without cables), and the solved state taken over.
 #include <algorithm>
 
-#include "runtime/executor/executor_impl.hpp"
+#include "runtime/executor/internal/executor_impl.hpp"
 
 namespace marionette::runtime {
 

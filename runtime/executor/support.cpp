@@ -2,7 +2,7 @@
 // when `at` a point), or a foot stands on one.
 #include <algorithm>
 
-#include "runtime/executor/executor_impl.hpp"
+#include "runtime/executor/internal/executor_impl.hpp"
 
 namespace marionette::runtime {
 

@@ -7,7 +7,7 @@
 #include <cmath>
 #include <memory>
 
-#include "runtime/interpreter/eval.hpp"
+#include "runtime/interpreter/internal/eval.hpp"
 
 namespace marionette::runtime {
 

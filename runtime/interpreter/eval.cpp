@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "lang/limits.hpp"
-#include "runtime/interpreter/eval.hpp"
+#include "runtime/interpreter/internal/eval.hpp"
 
 namespace marionette::runtime {
 

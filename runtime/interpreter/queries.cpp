@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "runtime/interpreter/eval.hpp"
+#include "runtime/interpreter/internal/eval.hpp"
 
 namespace marionette::runtime::interp {
 

@@ -1,5 +1,5 @@
 // Smoothed penalty contact and regularised Coulomb friction of one cable node against one shape.
-#include "solver/cable/contact.hpp"
+#include "solver/cable/internal/contact.hpp"
 
 #include <cmath>
 

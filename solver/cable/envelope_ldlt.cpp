@@ -1,5 +1,5 @@
 // LDLT within the envelope (docs/solver-cable.md, "Linear algebra").
-#include "solver/cable/envelope_ldlt.hpp"
+#include "solver/cable/internal/envelope_ldlt.hpp"
 
 #include <algorithm>
 #include <cassert>

@@ -3,8 +3,8 @@
 #include <cmath>
 #include <utility>
 
+#include "solver/cable/internal/solver_impl.hpp"
 #include "solver/cable/rotation.hpp"
-#include "solver/cable/solver_impl.hpp"
 
 namespace marionette::cable {
 

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "solver/cable/solver_impl.hpp"
+#include "solver/cable/internal/solver_impl.hpp"
 
 namespace marionette::cable {
 

@@ -2,9 +2,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "solver/cable/internal/solver_detail.hpp"
+#include "solver/cable/internal/solver_impl.hpp"
 #include "solver/cable/rotation.hpp"
-#include "solver/cable/solver_detail.hpp"
-#include "solver/cable/solver_impl.hpp"
 
 namespace marionette::cable {
 

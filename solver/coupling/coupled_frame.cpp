@@ -7,7 +7,7 @@
 #include <limits>
 #include <sstream>
 
-#include "solver/coupling/scene_workspace.hpp"
+#include "solver/coupling/internal/scene_workspace.hpp"
 #include "solver/manikin/data.hpp"
 #include "solver/manikin/kinematics.hpp"
 #include "solver/posture/so3.hpp"

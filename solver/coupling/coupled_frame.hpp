@@ -210,7 +210,7 @@ class SceneWorkspace {
 
   int builds() const;  // how many times it was (re)built
 
-  struct Tables;  // solver/coupling/scene_workspace.hpp
+  struct Tables;  // solver/coupling/internal/scene_workspace.hpp
   // The tables for `parts`, rebuilt when their configuration differs from the last one; an error
   // when a part holds a clip by a hand frame its model does not have (unknown_hand_frame).
   Result<Tables*> prepare(const std::vector<ManikinPart>& parts);

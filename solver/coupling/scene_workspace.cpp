@@ -1,4 +1,4 @@
-#include "solver/coupling/scene_workspace.hpp"
+#include "solver/coupling/internal/scene_workspace.hpp"
 
 namespace marionette::coupling {
 

@@ -10,7 +10,7 @@
 #include <sstream>
 
 #include "solver/manikin/data.hpp"
-#include "solver/manikin/internal.hpp"
+#include "solver/manikin/internal/helpers.hpp"
 #include "solver/manikin/kinematics.hpp"
 
 namespace marionette::manikin {

@@ -1,10 +1,11 @@
 #include "solver/manikin/model.hpp"
-#include "solver/manikin/internal.hpp"
+#include "solver/manikin/internal/helpers.hpp"
 
 #include <Eigen/Geometry>
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <sstream>
 #include <unordered_set>
@@ -260,6 +261,34 @@ void place_standing(const ManikinModel& model, Eigen::Ref<Eigen::VectorXd> q, co
   q[3] = yaw;
   q[4] = 0.0;
   q[5] = 0.0;
+}
+
+// Upper bound of the distance between two frames over all postures: the sum of the lengths of
+// the rigid offsets along the tree path between them (exterior prismatic joints excluded: a path
+// through the exterior root is unbounded).
+double ManikinModel::max_frame_distance(int frame_a, int frame_b) const {
+  const auto chain = [&](int f) {
+    std::vector<int> links;
+    for (int l = frame(f).link; l >= 0; l = parent(l)) links.push_back(l);
+    return links;
+  };
+  const std::vector<int> ca = chain(frame_a);
+  const std::vector<int> cb = chain(frame_b);
+  int common = -1;
+  for (int l : ca)
+    if (std::find(cb.begin(), cb.end(), l) != cb.end()) {
+      common = l;
+      break;
+    }
+  if (common < interior_root()) return std::numeric_limits<double>::infinity();
+  double total = frame(frame_a).position.norm() + frame(frame_b).position.norm();
+  for (const auto* c : {&ca, &cb})
+    for (int l : *c) {
+      if (l == common) break;
+      total += placement_translation(l).norm();
+      if (joint_type(l) == JointType::Prismatic) return std::numeric_limits<double>::infinity();
+    }
+  return total;
 }
 
 }  // namespace marionette::manikin

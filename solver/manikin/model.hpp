@@ -173,6 +173,11 @@ class ManikinModel {
   // Height of the lower-lumbar origin (mid hip joint centres) above the floor in the neutral
   // standing posture.
   double standing_root_height() const { return neutral_[2]; }
+  // Upper bound of the distance between frames `frame_a` and `frame_b` (indices) over all
+  // postures [m]: the lengths of the rigid offsets along the tree path between them; infinite
+  // through the exterior root or a prismatic joint (the posture solver's reach checks, the
+  // executor's "beyond reach of the feet" message).
+  double max_frame_distance(int frame_a, int frame_b) const;
 
  private:
   ManikinModel() = default;

@@ -25,7 +25,7 @@
 #include <ompl/util/Console.h>
 #include <ompl/util/RandomNumbers.h>
 
-#include "solver/planning/posture_chain.hpp"
+#include "solver/planning/internal/posture_chain.hpp"
 
 namespace marionette::planning {
 

@@ -1,4 +1,4 @@
-#include "solver/planning/posture_chain.hpp"
+#include "solver/planning/internal/posture_chain.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,11 +1,11 @@
-// NLopt SLSQP through the C API (optimizers.hpp: run_slsqp): no C++ exceptions to translate.
+// NLopt SLSQP through the C API (internal/optimizers.hpp: run_slsqp): no C++ exceptions to translate.
 #include <nlopt.h>
 
 #include <cmath>
 #include <string>
 #include <vector>
 
-#include "solver/posture/optimizers.hpp"
+#include "solver/posture/internal/optimizers.hpp"
 
 namespace marionette::posture::detail {
 

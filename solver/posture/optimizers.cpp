@@ -1,4 +1,4 @@
-#include "solver/posture/optimizers.hpp"
+#include "solver/posture/internal/optimizers.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <string>
 
-#include "solver/posture/sqp_state.hpp"
+#include "solver/posture/internal/sqp_state.hpp"
 
 namespace marionette::posture::detail {
 

@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "solver/manikin/kinematics.hpp"
-#include "solver/posture/posture_evaluator.hpp"
+#include "solver/posture/internal/posture_evaluator.hpp"
 
 namespace marionette::posture {
 namespace detail {
@@ -30,34 +30,6 @@ std::string or_default(const std::string& label, const std::string& fallback) {
 bool name_has(const std::string& name, const char* part) { return name.find(part) != std::string::npos; }
 
 }  // namespace
-
-// Upper bound of the distance between two frames over all postures: the sum of the lengths of
-// the rigid offsets along the tree path between them (exterior prismatic joints excluded: a path
-// through the exterior root is unbounded).
-double max_frame_distance(const manikin::ManikinModel& model, int frame_a, int frame_b) {
-  const auto chain = [&](int frame) {
-    std::vector<int> links;
-    for (int l = model.frame(frame).link; l >= 0; l = model.parent(l)) links.push_back(l);
-    return links;
-  };
-  const std::vector<int> ca = chain(frame_a);
-  const std::vector<int> cb = chain(frame_b);
-  int common = -1;
-  for (int l : ca)
-    if (std::find(cb.begin(), cb.end(), l) != cb.end()) {
-      common = l;
-      break;
-    }
-  if (common < manikin::ManikinModel::interior_root()) return kInf;
-  double total = model.frame(frame_a).position.norm() + model.frame(frame_b).position.norm();
-  for (const auto* c : {&ca, &cb})
-    for (int l : *c) {
-      if (l == common) break;
-      total += model.placement_translation(l).norm();
-      if (model.joint_type(l) == manikin::JointType::Prismatic) return kInf;
-    }
-  return total;
-}
 
 namespace {
 
@@ -306,7 +278,7 @@ struct ProblemCompiler {
       if (!f.sliding) fixed.push_back({f.label, f.frame, Eigen::Vector3d(f.x, f.y, f.floor)});
     for (std::size_t i = 0; i < fixed.size(); ++i)
       for (std::size_t j = i + 1; j < fixed.size(); ++j) {
-        const double reach = max_frame_distance(model, fixed[i].frame, fixed[j].frame);
+        const double reach = model.max_frame_distance(fixed[i].frame, fixed[j].frame);
         const double gap = (fixed[i].position - fixed[j].position).norm();
         if (gap > reach) {
           std::ostringstream os;
@@ -323,7 +295,7 @@ struct ProblemCompiler {
     for (const CompiledGuided& g : c.guided)
       for (const CompiledFoot& f : c.feet) {
         if (f.sliding) continue;
-        const double reach = max_frame_distance(model, g.frame, f.frame) + g.offset.norm();
+        const double reach = model.max_frame_distance(g.frame, f.frame) + g.offset.norm();
         const double gap = (g.guide - Eigen::Vector3d(f.x, f.y, f.floor)).norm() - g.tolerance;
         if (gap > reach) {
           std::ostringstream os;

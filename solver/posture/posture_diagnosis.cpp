@@ -6,8 +6,8 @@
 #include <cmath>
 #include <sstream>
 
-#include "solver/posture/optimizers.hpp"
-#include "solver/posture/posture_diagnosis.hpp"
+#include "solver/posture/internal/optimizers.hpp"
+#include "solver/posture/internal/posture_diagnosis.hpp"
 
 namespace marionette::posture::detail {
 

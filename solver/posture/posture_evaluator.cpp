@@ -1,4 +1,4 @@
-#include "solver/posture/posture_evaluator.hpp"
+#include "solver/posture/internal/posture_evaluator.hpp"
 
 #include <algorithm>
 #include <cmath>

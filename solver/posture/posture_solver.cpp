@@ -8,9 +8,9 @@
 #include <sstream>
 
 #include "solver/manikin/kinematics.hpp"
-#include "solver/posture/optimizers.hpp"
-#include "solver/posture/posture_diagnosis.hpp"
-#include "solver/posture/posture_evaluator.hpp"
+#include "solver/posture/internal/optimizers.hpp"
+#include "solver/posture/internal/posture_diagnosis.hpp"
+#include "solver/posture/internal/posture_evaluator.hpp"
 
 namespace marionette::posture {
 

@@ -1,11 +1,11 @@
-// The SQP loop (solver/posture/sqp_state.hpp): start, iterations, convergence tests, finish.
+// The SQP loop (solver/posture/internal/sqp_state.hpp): start, iterations, convergence tests, finish.
 #include <algorithm>
 #include <cmath>
 #include <initializer_list>
 #include <string>
 #include <utility>
 
-#include "solver/posture/sqp_state.hpp"
+#include "solver/posture/internal/sqp_state.hpp"
 
 namespace marionette::posture::detail {
 

@@ -1,4 +1,4 @@
-// The SQP's QP model and step (solver/posture/sqp_state.hpp): the Gauss–Newton Hessian with the
+// The SQP's QP model and step (solver/posture/internal/sqp_state.hpp): the Gauss–Newton Hessian with the
 // guided points' curvature, the damped-BFGS correction, the QP solve and the elastic QP.
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "solver/manikin/kinematics.hpp"
-#include "solver/posture/sqp_state.hpp"
+#include "solver/posture/internal/sqp_state.hpp"
 
 namespace marionette::posture::detail {
 

@@ -6,7 +6,7 @@
 #include <Eigen/Dense>
 #include <Eigen/SparseCore>
 
-#include "solver/cable/envelope_ldlt.hpp"
+#include "solver/cable/internal/envelope_ldlt.hpp"
 
 using marionette::cable::EnvelopeLdlt;
 

@@ -10,7 +10,7 @@
 #include "lang/ast_printer.hpp"
 #include "lang/diagnostics.hpp"
 #include "lang/parser.hpp"
-#include "lang/parser/internal.hpp"
+#include "lang/parser/internal/parser.hpp"
 #include "lang/source.hpp"
 #include "lang/token.hpp"
 #include "tests/lang/parser_test_util.hpp"

@@ -1,6 +1,6 @@
 // The compiled posture problem: every Jacobian against central finite differences, and the
 // torques against the manikin's backward pass.
-#include "solver/posture/posture_evaluator.hpp"
+#include "solver/posture/internal/posture_evaluator.hpp"
 
 #include <cstdio>
 #include <random>

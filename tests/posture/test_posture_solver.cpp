@@ -9,7 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "posture_test_support.hpp"
-#include "solver/posture/posture_evaluator.hpp"
+#include "solver/posture/internal/posture_evaluator.hpp"
 #include "solver/posture/so3.hpp"
 
 namespace mp = marionette::posture;

@@ -8,8 +8,8 @@
 #include <Eigen/LU>
 
 #include "posture_test_support.hpp"
-#include "solver/posture/optimizers.hpp"
-#include "solver/posture/posture_evaluator.hpp"
+#include "solver/posture/internal/optimizers.hpp"
+#include "solver/posture/internal/posture_evaluator.hpp"
 
 namespace mp = marionette::posture;
 namespace mm = marionette::manikin;

@@ -6,7 +6,7 @@
 #include <string>
 #include <utility>
 
-#include "solver/cable/solver_impl.hpp"
+#include "solver/cable/internal/solver_impl.hpp"
 
 namespace marionette::cable::solver_detail {
 

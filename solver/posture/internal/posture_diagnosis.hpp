@@ -8,7 +8,7 @@
 
 #include <Eigen/Core>
 
-#include "solver/posture/posture_evaluator.hpp"
+#include "solver/posture/internal/posture_evaluator.hpp"
 #include "solver/posture/posture_result.hpp"
 
 namespace marionette::posture::detail {

@@ -10,7 +10,7 @@
 
 #include <Eigen/Core>
 
-#include "solver/posture/posture_evaluator.hpp"
+#include "solver/posture/internal/posture_evaluator.hpp"
 
 namespace marionette::posture::detail {
 

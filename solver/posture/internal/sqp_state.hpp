@@ -14,8 +14,8 @@
 #include <Eigen/Core>
 
 #include "solver/manikin/data.hpp"
-#include "solver/posture/optimizers.hpp"
-#include "solver/posture/posture_evaluator.hpp"
+#include "solver/posture/internal/optimizers.hpp"
+#include "solver/posture/internal/posture_evaluator.hpp"
 #include "solver/posture/qp_solver.hpp"
 
 namespace marionette::posture::detail {

@@ -209,8 +209,4 @@ class PostureEvaluator {
   const manikin::Matrix6Xd& frame_jacobian(int frame);
 };
 
-// Upper bound of the distance between two frames (indices) over all postures: the lengths of the
-// rigid offsets along the tree path between them; infinite through the exterior root.
-double max_frame_distance(const manikin::ManikinModel& model, int frame_a, int frame_b);
-
 }  // namespace marionette::posture::detail

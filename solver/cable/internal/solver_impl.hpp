@@ -6,8 +6,8 @@
 #include <Eigen/SparseCore>
 #include <vector>
 
-#include "solver/cable/contact.hpp"
-#include "solver/cable/envelope_ldlt.hpp"
+#include "solver/cable/internal/contact.hpp"
+#include "solver/cable/internal/envelope_ldlt.hpp"
 #include "solver/cable/rod_energy.hpp"
 #include "solver/cable/solver.hpp"
 
