@@ -2,7 +2,7 @@
 // angles, including the sign conventions and the left/right mirror.
 #include <gtest/gtest.h>
 
-#include "support.hpp"
+#include "tests/ergonomics/ergonomics_test_util.hpp"
 
 namespace marionette::ergonomics {
 namespace {

@@ -6,7 +6,7 @@
 #include <limits>
 #include <string>
 
-#include "support.hpp"
+#include "tests/ergonomics/ergonomics_test_util.hpp"
 
 namespace marionette::ergonomics {
 namespace {

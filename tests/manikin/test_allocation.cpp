@@ -10,7 +10,7 @@
 #include <cstdlib>
 #include <new>
 
-#include "manikin_test_support.hpp"
+#include "tests/manikin/manikin_test_util.hpp"
 
 namespace {
 std::atomic<long> g_allocations{0};

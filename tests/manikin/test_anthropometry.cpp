@@ -4,7 +4,7 @@
 #include <map>
 #include <string>
 
-#include "manikin_test_support.hpp"
+#include "tests/manikin/manikin_test_util.hpp"
 
 namespace marionette::manikin {
 namespace {

@@ -7,7 +7,7 @@
 #include <sstream>
 #include <string>
 
-#include "manikin_test_support.hpp"
+#include "tests/manikin/manikin_test_util.hpp"
 
 namespace marionette::manikin {
 namespace {

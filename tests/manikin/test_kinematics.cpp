@@ -3,7 +3,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "manikin_test_support.hpp"
+#include "tests/manikin/manikin_test_util.hpp"
 
 namespace marionette::manikin {
 namespace {

@@ -7,8 +7,8 @@
 #include <numbers>
 #include <vector>
 
-#include "manikin_test_support.hpp"
 #include "solver/standard_gravity.hpp"
+#include "tests/manikin/manikin_test_util.hpp"
 
 namespace marionette::manikin {
 namespace {

@@ -8,9 +8,9 @@
 
 #include <gtest/gtest.h>
 
-#include "planning/open_box_case.hpp"
-#include "posture/posture_test_support.hpp"
 #include "solver/planning/approach_planner.hpp"
+#include "tests/planning/open_box_case.hpp"
+#include "tests/posture/posture_test_util.hpp"
 
 namespace marionette::planning {
 namespace {

@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "posture_test_support.hpp"
+#include "tests/posture/posture_test_util.hpp"
 
 namespace mp = marionette::posture;
 namespace mm = marionette::manikin;

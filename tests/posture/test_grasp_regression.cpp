@@ -7,10 +7,10 @@
 
 #include <gtest/gtest.h>
 
-#include "posture_test_support.hpp"
 #include "solver/manikin/kinematics.hpp"
 #include "solver/posture/so3.hpp"
 #include "solver/standard_gravity.hpp"
+#include "tests/posture/posture_test_util.hpp"
 
 namespace mp = marionette::posture;
 namespace mm = marionette::manikin;

@@ -8,9 +8,9 @@
 
 #include <gtest/gtest.h>
 
-#include "posture_test_support.hpp"
 #include "solver/posture/internal/posture_evaluator.hpp"
 #include "solver/posture/so3.hpp"
+#include "tests/posture/posture_test_util.hpp"
 
 namespace mp = marionette::posture;
 namespace mm = marionette::manikin;

@@ -7,9 +7,9 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 
-#include "posture_test_support.hpp"
 #include "solver/posture/internal/optimizers.hpp"
 #include "solver/posture/internal/posture_evaluator.hpp"
+#include "tests/posture/posture_test_util.hpp"
 
 namespace mp = marionette::posture;
 namespace mm = marionette::manikin;
