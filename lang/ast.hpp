@@ -327,6 +327,10 @@ struct Declaration final : Stmt {
   std::vector<Property> properties;                  // in source order, header-line ones first
   std::vector<std::unique_ptr<Declaration>> nested;  // segment / clip of a cable, in source order
   std::optional<SourceRange> block;                  // the `{ ... }` when written
+  // A syntax error cut it short (its header line or one of its block's property lines): kept with
+  // what was read so that its name stays declared (no cascade of "unknown name" at its uses), and
+  // the checker asks for no property the error may have swallowed.
+  bool incomplete = false;
   explicit Declaration(SourceRange r) : Stmt(static_kind, r) {}
 
   // The first property of that name, or nullptr.

@@ -12,6 +12,13 @@ namespace marionette::lang::check {
 
 namespace {
 
+// "DECL is missing the property ...", unless a syntax error cut the declaration short: the
+// property may be what the error swallowed, and the syntax error is the one to fix.
+void missing_property(CheckContext& ctx, const ast::Declaration& decl, std::string message) {
+  if (decl.incomplete) return;
+  ctx.diags.error("missing-property", decl.name.range, std::move(message));
+}
+
 PropertyMap collect_properties(CheckContext& ctx, const ast::Declaration& decl);
 std::string decl_title(const ast::Declaration& decl);
 void check_declaration(CheckContext& ctx, const ast::Declaration& decl, Symbol& sym);
@@ -83,7 +90,7 @@ void check_declaration(CheckContext& ctx, const ast::Declaration& decl, Symbol& 
     if (overrides && (decl.decl_kind == DeclKind::manikin_model || decl.decl_kind == DeclKind::material)) continue;
     if (decl.decl_kind == DeclKind::segment && std::string_view(spec.name) == "material") continue;
     if (misspelt_as_unknown_property(ctx, decl, spec.name)) continue;  // the parser's did-you-mean says it
-    ctx.diags.error("missing-property", decl.name.range, title + " is missing the property " + quote_name(spec.name));
+    missing_property(ctx, decl, title + " is missing the property " + quote_name(spec.name));
   }
 
   switch (decl.decl_kind) {
@@ -158,7 +165,7 @@ void check_init(CheckContext& ctx, const ast::Declaration& decl, Symbol& sym, co
       const std::string shape = decl.decl_kind == DeclKind::floor ? "floor z = HEIGHT"
                                                                   : std::string(ast::decl_kind_name(decl.decl_kind)) +
                                                                         " " + decl.name.name + " = ...";
-      ctx.diags.error("missing-property", decl.name.range, title + " needs a value: '" + shape + "'");
+      missing_property(ctx, decl, title + " needs a value: '" + shape + "'");
     }
     return;
   }
@@ -344,8 +351,8 @@ void check_material(CheckContext& ctx, const ast::Declaration& decl, Symbol& sym
   sym.material_form = own != MaterialForm::unknown ? own : base;
   if (decl.init) return;  // overrides of a complete base
   if (own == MaterialForm::unknown) {
-    ctx.diags.error(
-        "missing-property", decl.name.range,
+    missing_property(
+        ctx, decl,
         title + " needs either E, nu and density (isotropic form) or EI, GJ, EA and linear_density (effective form)");
     return;
   }
@@ -365,8 +372,7 @@ void check_material(CheckContext& ctx, const ast::Declaration& decl, Symbol& sym
     for (const char* n : {"GJ", "EA", "linear_density"})
       if (!props.count(n)) missing.push_back(n);
   }
-  for (const auto& n : missing)
-    ctx.diags.error("missing-property", decl.name.range, title + " is missing the property " + quote_name(n));
+  for (const auto& n : missing) missing_property(ctx, decl, title + " is missing the property " + quote_name(n));
 }
 
 void check_surface(CheckContext& ctx, const ast::Declaration& decl, const PropertyMap& props,
@@ -377,11 +383,9 @@ void check_surface(CheckContext& ctx, const ast::Declaration& decl, const Proper
     ctx.diags.error("conflicting-properties", p->name.range,
                     title + " is given both 'on' a geometry and " + quote_name(p->name.name) + "; use one form");
   } else if (!on && !point && !normal) {
-    ctx.diags.error("missing-property", decl.name.range,
-                    title + " needs 'on GEOMETRY [face DIR]' or 'point P normal N'");
+    missing_property(ctx, decl, title + " needs 'on GEOMETRY [face DIR]' or 'point P normal N'");
   } else if (!on && point != normal) {
-    ctx.diags.error("missing-property", decl.name.range,
-                    title + " is missing the property " + quote_name(point ? "normal" : "point"));
+    missing_property(ctx, decl, title + " is missing the property " + quote_name(point ? "normal" : "point"));
   }
   if (!on && props.count("face"))
     ctx.diags.error("conflicting-properties", props.at("face")->name.range, "'face' needs 'on GEOMETRY'");
@@ -418,7 +422,7 @@ std::optional<double> check_cable_length(CheckContext& ctx, const ast::Declarati
       if (!length) length = sum;
     }
   } else if (!props.count("length")) {
-    ctx.diags.error("missing-property", decl.name.range, title + " is missing the property 'length'");
+    missing_property(ctx, decl, title + " is missing the property 'length'");
   }
   return length;
 }
@@ -440,27 +444,25 @@ void check_cable_materials(CheckContext& ctx, const ast::Declaration& decl, cons
     return {MaterialForm::unknown, ""};
   };
   if (segments.empty()) {
-    if (!cable_material)
-      ctx.diags.error("missing-property", decl.name.range, title + " is missing the property 'material'");
+    if (!cable_material) missing_property(ctx, decl, title + " is missing the property 'material'");
     auto [form, name] = form_of(cable_material ? props.at("material") : nullptr);
     if (form == MaterialForm::isotropic && !cable_section)
-      ctx.diags.error(
-          "missing-property", decl.name.range,
-          title + " needs a 'section': its material " + quote_name(name) + " is given by E, nu and density");
-  } else {
+      missing_property(
+          ctx, decl, title + " needs a 'section': its material " + quote_name(name) + " is given by E, nu and density");
+  } else if (!decl.incomplete) {  // else the cable's own material or section line may be what was lost
     for (auto& [d, s] : segments) {
       auto sp = collect_properties_quiet(*d);
       const ast::Property* mat =
           sp.count("material") ? sp.at("material") : (cable_material ? props.at("material") : nullptr);
       if (mat == nullptr) {
-        ctx.diags.error("missing-property", d->name.range,
-                        decl_title(*d) + " is missing the property 'material' (and " + title + " gives none)");
+        missing_property(ctx, *d,
+                         decl_title(*d) + " is missing the property 'material' (and " + title + " gives none)");
         continue;
       }
       auto [form, name] = form_of(mat);
       if (form == MaterialForm::isotropic && !sp.count("section") && !cable_section)
-        ctx.diags.error(
-            "missing-property", d->name.range,
+        missing_property(
+            ctx, *d,
             decl_title(*d) + " needs a 'section': its material " + quote_name(name) + " is given by E, nu and density");
     }
   }

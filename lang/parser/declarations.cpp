@@ -11,9 +11,17 @@ std::unique_ptr<ast::Declaration> Parser::declaration() {
   d->decl_kind = kind;
   d->kind_range = range_of(kw);
   d->name = name(std::string("a name after '") + ast::decl_kind_name(kind) + "'");
-  if (accept(TK::assign)) d->init = expression().e;
-  properties(*d, false);
-  if (at(TK::lbrace)) declaration_block(*d);
+  try {
+    if (accept(TK::assign)) d->init = expression().e;
+    properties(*d, false);
+    if (at(TK::lbrace)) declaration_block(*d);
+  } catch (const ParseError&) {
+    // Kept, incomplete, by the statement list (or the enclosing block) that catches the error.
+    d->incomplete = true;
+    d->range = span(kw.begin);
+    salvaged_ = std::move(d);
+    throw;
+  }
   d->range = span(kw.begin);
   return d;
 }
@@ -196,6 +204,12 @@ void Parser::declaration_block(ast::Declaration& d) {
         fail_found("the end of the line");
       }
     } catch (const ParseError&) {
+      if (salvaged_ && salvaged_->kind == ast::StmtKind::declaration) {
+        d.nested.emplace_back(static_cast<ast::Declaration*>(salvaged_.release()));  // a nested clip or segment
+      } else {
+        d.incomplete = true;  // one of its own property lines
+      }
+      salvaged_.reset();
       implicit_end_ = false;
       synchronize();
       if (pos_ == start && tokens_[pos_].kind != TK::end_of_file && tokens_[pos_].kind != TK::rbrace) ++pos_;

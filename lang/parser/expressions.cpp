@@ -153,6 +153,12 @@ int Parser::arguments(std::vector<ast::Argument>& args, const Token& open) {
     const Token& t = peek();
     const std::uint32_t begin = t.begin;
     PExpr value;
+    if (is_word(t) && peek_n(1).kind == TK::assign) {
+      // `circle(diameter = 10 mm)`: the user meant a named argument.
+      const Token& eq = peek_n(1);
+      fail("syntax", range_of(eq),
+           "a named argument is written with ':', not '=': '" + t.text + ": ...' (as in circle(diameter: 10 mm))");
+    }
     if (is_word(t) && peek_n(1).kind == TK::colon) {
       a.name = identifier_of(advance());
       advance();  // ':'

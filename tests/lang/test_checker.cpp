@@ -50,6 +50,37 @@ TEST(Checker, UnknownNameWithSuggestion) {
   EXPECT_DIAG(r, "unknown-name", "unknown name 'insrt'; did you mean 'insert'?", 15, 9);
 }
 
+// A declaration cut short by a syntax error keeps its name: its uses are not "unknown names", and
+// no property is asked for that the error may have swallowed. The syntax errors are all that is
+// reported.
+TEST(Checker, ADeclarationCutShortByASyntaxErrorCausesNoCascade) {
+  auto r = check_text(
+      "import \"manikins\"\nimport \"materials\"\n"
+      "manikin op = male50 at (0, 0, 0) m facing\n"
+      "cable hose {\n  section circle(diameter = 18 mm)\n  material rubber\n  length 1 m\n"
+      "  clip a at 0 m fixed pose (0.3, 0.3, 1.0) m dir +y\n}\n"
+      "task t {\n  grasp hose.a with op.right_hand\n  release op.right_hand\n}\n");
+  ASSERT_EQ(r.all().size(), 2u) << r.text();
+  EXPECT_EQ(r.count("syntax"), 2u) << r.text();
+  EXPECT_EQ(r.all()[0].message,
+            "expected a direction (+x, -y, ... or a vector) after 'facing', found the end of the line");
+  EXPECT_EQ(r.all()[1].message.substr(0, 39), "a named argument is written with ':', n");
+  EXPECT_EQ(r.count("unknown-name"), 0u);
+  EXPECT_EQ(r.count("missing-property"), 0u);
+  // Without the syntax error the missing section is reported: the suppression is the error's.
+  auto whole = check_text(
+      "import \"materials\"\ncable hose {\n  material rubber\n  length 1 m\n"
+      "  clip a at 0 m fixed pose (0.3, 0.3, 1.0) m dir +y\n}\n");
+  EXPECT_EQ(whole.count("missing-property"), 1u) << whole.text();
+}
+
+// `name = value` in a call is a named argument written with the wrong sign.
+TEST(Checker, ANamedArgumentWithAnEqualsSignIsExplained) {
+  auto r = check_text("import \"materials\"\nlet s = circle(diameter = 18 mm)\n");
+  EXPECT_DIAG(r, "syntax",
+              "a named argument is written with ':', not '=': 'diameter: ...' (as in circle(diameter: 10 mm))", 2, 25);
+}
+
 TEST(Checker, UnknownNameHintsAtClip) {
   auto r = scene("let q = position(handle)\n");
   EXPECT_DIAG(r, "unknown-name", "unknown name 'handle'; did you mean 'hose.handle'?", 14, 18);

@@ -311,15 +311,24 @@ let x = 1 +* 2
                           "11:12 syntax: expected the end of the statement, found '3'",
                           "12:9 unterminated-string: unterminated string: missing '\"' before the end of the line",
                           "14:12 syntax: expected an expression, found '*'"));
-  // What could be parsed is in the tree.
+  // What could be parsed is in the tree: the manikin cut short by its error is kept with what was
+  // read before it (its name stays declared), marked incomplete, as is the cable whose section line
+  // failed; the clip after that line is whole.
   EXPECT_EQ(
       to_sexpr(*p->script),
       "(import \"manikins\")\n"
+      "(decl manikin op (= male50) (at (vec (num 0) (- (num 0.55)) (num 0) m)) (facing +y))\n"
       "(decl cable hose (block (decl clip base (at (num 0 m)) (fixed) (pose (vec (num 0.45) (num 0.10) (num 0.95) m)) "
       "(dir -x))))\n"
       "(task connect (block (move-along (. hose base) p (tolerance (num 30 mm) (num 1 mm))) (wait (num 2 s)) "
       "(print \"done\")))\n"
       "(let x <error>)\n");
+  const auto* manikin = p->script->statements.at(1)->as<ast::Declaration>();
+  const auto* cable = p->script->statements.at(2)->as<ast::Declaration>();
+  ASSERT_TRUE(manikin && cable);
+  EXPECT_TRUE(manikin->incomplete);
+  EXPECT_TRUE(cable->incomplete);
+  EXPECT_FALSE(cable->nested.at(0)->incomplete);
 }
 
 TEST(ParserErrors, TooManyErrorsStops) {
