@@ -98,6 +98,40 @@ void AssemblyExecutor::Impl::add_body_shapes(const Scene& s, cable::NetworkSpec&
 }
 
 // The cable solver's contact forces on the frame's cables (nothing when no cable touches a solid).
+namespace {
+
+// How deep a chord between two contact nodes may cut into a solid before the frame says so [m]:
+// the penalty's own bound at the nodes (docs/solver-cable.md §9a), ten times over.
+constexpr double kChordWarningDepth = 1e-3;
+
+}  // namespace
+
+void AssemblyExecutor::Impl::warn_chords_in_solids(Frame& frame) {
+  const std::vector<geometry::Shape>& shapes = cable->model().spec().contact.shapes;
+  if (shapes.empty()) return;
+  std::vector<cable::ChordPenetration> deepest;  // per cable and shape
+  for (const cable::ChordPenetration& p : cable->chord_penetrations(kChordWarningDepth)) {
+    auto same = [&](const cable::ChordPenetration& q) { return q.cable == p.cable && q.shape == p.shape; };
+    if (auto it = std::find_if(deepest.begin(), deepest.end(), same); it == deepest.end())
+      deepest.push_back(p);
+    else if (p.depth > it->depth)
+      *it = p;
+  }
+  for (const cable::ChordPenetration& p : deepest) {
+    if (p.cable < 0 || static_cast<std::size_t>(p.cable) >= scene->cables.size()) continue;
+    const std::string& name = scene->cables[static_cast<std::size_t>(p.cable)].name;
+    const std::string& solid = shapes[static_cast<std::size_t>(p.shape)].name;
+    const std::string key = "chord\n" + name + "\n" + solid;
+    if (std::find(st.warned_through.begin(), st.warned_through.end(), key) != st.warned_through.end()) continue;
+    st.warned_through.push_back(key);
+    frame.notes.push_back("warning: cable " + name + " cuts into " + solid + " between two of its nodes (its surface " +
+                          num(p.depth * 1000, 3) + " mm inside at s = " + num(p.arc_length, 3) + " m, nodes " +
+                          num(p.spacing * 1000, 3) +
+                          " mm apart): contact acts at the nodes, so a chord bent over an edge cuts it; more "
+                          "elements bring the chord closer to the surface (docs/solver-cable.md §9a)");
+  }
+}
+
 void AssemblyExecutor::Impl::fill_cable_contacts(Frame& frame) {
   const std::vector<geometry::Shape>& shapes = cable->model().spec().contact.shapes;
   if (shapes.empty()) return;

@@ -254,6 +254,7 @@ void AssemblyExecutor::Impl::fill_cables(Frame& frame, const cable::SolveReport*
   }
   warn_cables_through_solids(shapes, frame);
   fill_cable_contacts(frame);
+  warn_chords_in_solids(frame);
   const std::vector<cable::ClipWrench> w = cable->clip_wrenches();
   for (std::size_t c = 0; c < scene->cables.size(); ++c)
     for (std::size_t k = 0; k < scene->cables[c].clips.size(); ++k) {

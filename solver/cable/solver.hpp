@@ -83,6 +83,18 @@ struct ContactForce {
   [[nodiscard]] Eigen::Vector3d force() const { return normal_force * normal + friction_force; }
 };
 
+/// Where the straight chord between two neighbouring contact nodes dips into a shape: contact acts
+/// at the nodes only, so a chord bent over a sharp edge (or round a tight curve) can cut into the
+/// solid between them (docs/solver-cable.md, "Contact", the chord's limit).
+struct ChordPenetration {
+  int cable = 0;
+  int node = 0;             ///< the chord runs from this node along the cable to the next
+  int shape = 0;            ///< index into NetworkSpec::contact.shapes
+  double arc_length = 0.0;  ///< [m] of the deepest point of the chord
+  double depth = 0.0;       ///< [m] > 0: how far the cable's surface is inside the shape there
+  double spacing = 0.0;     ///< [m] the chord's length (the node spacing)
+};
+
 /// Something whose pose the user prescribes: a standalone clip or a prescribed clip group.
 struct Handle {
   enum class Kind { Clip, Group };
@@ -175,6 +187,10 @@ class CableSolver {
   [[nodiscard]] CableShape shape(int cable) const;
   /// Every node-shape contact that carries a force at the current state (by cable, node, shape).
   [[nodiscard]] std::vector<ContactForce> contact_forces() const;
+  /// Every chord between neighbouring contact nodes whose cable surface dips deeper than
+  /// `min_depth` [m] into a shape at the current state, the deepest point of each (planes
+  /// excluded: a chord between two nodes outside a plane stays outside it).
+  [[nodiscard]] std::vector<ChordPenetration> chord_penetrations(double min_depth) const;
   /// Current arc length of a clip (changes for sliding clips).
   [[nodiscard]] double clip_arc_length(int clip) const;
   /// Current pose of a clip group (solved for free groups).

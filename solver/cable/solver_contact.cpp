@@ -216,6 +216,18 @@ void CableSolver::Impl::contact_summary(SolveReport& r) const {
     }
 }
 
+CableSolver::Impl::NodeArcs CableSolver::Impl::node_arcs() const {
+  NodeArcs out{std::vector<int>(model.total_nodes(), 0), std::vector<double>(model.total_nodes(), 0.0)};
+  for (std::size_t k = 0; k < model.cables().size(); ++k) {
+    const CableMesh& cm = model.cables()[k];
+    for (int i = 0; i < cm.nodes; ++i) {
+      out.cable[cm.first_node + i] = static_cast<int>(k);
+      if (i > 0) out.s[cm.first_node + i] = out.s[cm.first_node + i - 1] + rest_length(cur, cm.first_edge + i - 1);
+    }
+  }
+  return out;
+}
+
 std::vector<ContactForce> CableSolver::contact_forces() const {
   const Impl& im = *impl_;
   std::vector<ContactForce> out;
@@ -230,16 +242,9 @@ std::vector<ContactForce> CableSolver::contact_forces() const {
     return out;
   }
   const std::size_t m = im.model.spec().contact.shapes.size();
-  std::vector<int> node_cable(im.model.total_nodes(), 0);
-  std::vector<double> node_s(im.model.total_nodes(), 0.0);
-  for (std::size_t k = 0; k < im.model.cables().size(); ++k) {
-    const CableMesh& cm = im.model.cables()[k];
-    for (int i = 0; i < cm.nodes; ++i) {
-      node_cable[cm.first_node + i] = static_cast<int>(k);
-      if (i > 0)
-        node_s[cm.first_node + i] = node_s[cm.first_node + i - 1] + im.rest_length(im.cur, cm.first_edge + i - 1);
-    }
-  }
+  const Impl::NodeArcs arcs = im.node_arcs();
+  const std::vector<int>& node_cable = arcs.cable;
+  const std::vector<double>& node_s = arcs.s;
   for (std::size_t ci = 0; ci < im.contact_nodes.size(); ++ci)
     for (std::size_t j = 0; j < m; ++j) {
       const NodeContact nc = im.contact_at(im.cur, static_cast<int>(ci), static_cast<int>(j), false);
@@ -258,6 +263,91 @@ std::vector<ContactForce> CableSolver::contact_forces() const {
       f.point = im.cur.x[n] - (nc.gap + im.contact_radius[ci]) * nc.normal;
       out.push_back(f);
     }
+  return out;
+}
+
+namespace {
+
+// The smallest signed distance of `shape` along the segment a -> b when it may be below `level`,
+// and its parameter t in (0, 1); nullopt when it cannot be (the signed distance is 1-Lipschitz:
+// between two points h apart it is at least their mean minus h / 2). 16 samples, then a
+// golden-section search in the bracket of the best one (the distance to an edge, a corner or a
+// curved surface is unimodal along a short chord).
+std::optional<std::pair<double, double>> closest_along(const geometry::Shape& shape, const Vector3d& a,
+                                                       const Vector3d& b, double level) {
+  auto at = [&](double t) { return geometry::signed_distance(shape, a + t * (b - a)).distance; };
+  const double h = (b - a).norm();
+  if (0.5 * (at(0.0) + at(1.0) - h) >= level) return std::nullopt;
+  constexpr int kSamples = 16;
+  double best_t = 0.5, best = at(0.5);
+  for (int i = 1; i < kSamples; ++i) {
+    const double t = static_cast<double>(i) / kSamples;
+    if (const double d = at(t); d < best) best = d, best_t = t;
+  }
+  if (best - 0.5 * h / kSamples >= level) return std::nullopt;  // every point is within h / 32 of a sample
+  double lo = std::max(0.0, best_t - 1.0 / kSamples), hi = std::min(1.0, best_t + 1.0 / kSamples);
+  constexpr double kGolden = 0.6180339887498949;
+  double t1 = hi - kGolden * (hi - lo), t2 = lo + kGolden * (hi - lo);
+  double d1 = at(t1), d2 = at(t2);
+  for (int i = 0; i < 24; ++i) {
+    if (d1 < d2) {
+      hi = t2, t2 = t1, d2 = d1;
+      t1 = hi - kGolden * (hi - lo), d1 = at(t1);
+    } else {
+      lo = t1, t1 = t2, d1 = d2;
+      t2 = lo + kGolden * (hi - lo), d2 = at(t2);
+    }
+  }
+  if (d1 < best) best = d1, best_t = t1;
+  if (d2 < best) best = d2, best_t = t2;
+  return std::pair{best, best_t};
+}
+
+}  // namespace
+
+std::vector<ChordPenetration> CableSolver::chord_penetrations(double min_depth) const {
+  const Impl& im = *impl_;
+  std::vector<ChordPenetration> out;
+  if (!im.parts.empty()) {  // part by part, cables renumbered as in the whole network
+    for (std::size_t k = 0; k < im.cable_part.size(); ++k)
+      for (ChordPenetration p : im.parts[im.cable_part[k]].chord_penetrations(min_depth))
+        if (p.cable == im.cable_local[k]) {
+          p.cable = static_cast<int>(k);
+          out.push_back(p);
+        }
+    return out;
+  }
+  const std::vector<geometry::Shape>& shapes = im.model.spec().contact.shapes;
+  const std::size_t m = shapes.size();
+  if (m == 0 || im.contact_nodes.size() < 2) return out;
+  const Impl::NodeArcs arcs = im.node_arcs();
+  for (std::size_t ci = 0; ci + 1 < im.contact_nodes.size(); ++ci) {
+    const int n = im.contact_nodes[ci];
+    if (im.contact_nodes[ci + 1] != n + 1 || arcs.cable[n] != arcs.cable[n + 1]) continue;  // not one chord
+    const Vector3d& a = im.cur.x[n];
+    const Vector3d& b = im.cur.x[n + 1];
+    const double spacing = (b - a).norm();
+    const double radius = std::max(im.contact_radius[ci], im.contact_radius[ci + 1]);
+    for (std::size_t j = 0; j < m; ++j) {
+      // A plane's distance is linear along the chord; a pair without contact (a clip's port) is not asked.
+      if (shapes[j].kind == geometry::ShapeKind::Plane) continue;
+      if (im.contact_mu[ci * m + j] < 0.0 || im.contact_mu[(ci + 1) * m + j] < 0.0) continue;
+      if (geometry::distance_lower_bound(shapes[j], a) > spacing + radius) continue;
+      const auto closest = closest_along(shapes[j], a, b, radius - min_depth);
+      if (!closest) continue;
+      const auto [distance, t] = *closest;
+      const double depth = radius - distance;
+      if (!(depth > min_depth)) continue;
+      ChordPenetration p;
+      p.cable = arcs.cable[n];
+      p.node = n - im.model.cables()[p.cable].first_node;
+      p.shape = static_cast<int>(j);
+      p.arc_length = arcs.s[n] + t * (arcs.s[n + 1] - arcs.s[n]);
+      p.depth = depth;
+      p.spacing = spacing;
+      out.push_back(p);
+    }
+  }
   return out;
 }
 

@@ -602,3 +602,66 @@ TEST(Contact, AColdStartThatEndsOnASaddleFallsOffItToAStableEquilibrium) {
     EXPECT_LT(most, 100);
   }
 }
+
+namespace {
+
+/// The deepest dip of the cable's surface into `shape` between two neighbouring nodes, by brute
+/// force: 2000 points along every chord.
+double brute_chord_depth(const CableSolver& s, const Shape& shape) {
+  const std::vector<Vector3d> x = s.shape(0).nodes;
+  double depth = 0.0;
+  for (std::size_t i = 0; i + 1 < x.size(); ++i)
+    for (int k = 1; k < 2000; ++k) {
+      const Vector3d p = x[i] + (k / 2000.0) * (x[i + 1] - x[i]);
+      depth = std::max(depth, kRadius - marionette::geometry::signed_distance(shape, p).distance);
+    }
+  return depth;
+}
+
+/// A cable from a ball clip above a block, over its edge and down onto the floor (as
+/// AClosedMeshHoldsACableAsTheSolidItTriangulates), with `elements` elements.
+CableSolver over_a_block_edge(int elements) {
+  NetworkSpec net;
+  net.cables.push_back(uniform_cable("lead", 1.5, bundle(), elements));
+  net.cables[0].contact_radius = kRadius;
+  net.clips.push_back(
+      make_clip("top", 0, 0.0, ClipType::Ball, pose_with_direction(Vector3d(0.2, 0, 0.6), Vector3d::UnitX())));
+  net.contact.shapes = {Shape::plane(Vector3d::Zero(), Vector3d::UnitZ()),
+                        Shape::box(Vector3d(0.3, 0, 0.2), Vector3d(0.4, 0.3, 0.4))};
+  CableSolver s = make(net);
+  const SolveReport r = s.solve();
+  EXPECT_TRUE(r.ok()) << r.message;
+  return s;
+}
+
+}  // namespace
+
+TEST(Contact, AChordBentOverABoxEdgeIsReportedWithItsDepth) {
+  // Contact acts at the nodes: bent over the block's edge, the chord between the two nodes either
+  // side of it cuts into the block. chord_penetrations finds the deepest point of each chord as a
+  // brute-force search does, names the block (never the floor: a chord between two nodes above a
+  // plane stays above it), and the dip shrinks as the elements are refined.
+  double previous = 1.0;
+  for (const int elements : {75, 150, 300}) {
+    const CableSolver s = over_a_block_edge(elements);
+    const Shape& block = s.model().spec().contact.shapes[1];
+    const std::vector<ChordPenetration> dips = s.chord_penetrations(0.0);
+    ASSERT_FALSE(dips.empty()) << elements;
+    double deepest = 0.0;
+    for (const ChordPenetration& p : dips) {
+      EXPECT_EQ(p.shape, 1);
+      EXPECT_EQ(p.cable, 0);
+      EXPECT_NEAR(p.spacing, 1.5 / elements, 0.02 * 1.5 / elements);
+      deepest = std::max(deepest, p.depth);
+    }
+    EXPECT_NEAR(deepest, brute_chord_depth(s, block), 1e-6) << elements;
+    EXPECT_LT(deepest, previous) << elements;
+    previous = deepest;
+    // A threshold keeps only the dips deeper than it.
+    for (const ChordPenetration& p : s.chord_penetrations(0.5 * deepest)) EXPECT_GT(p.depth, 0.5 * deepest);
+  }
+  // On the floor alone (a plane): nothing to report.
+  CableSolver flat = make(lifted_on_floor(0.05));
+  ASSERT_TRUE(flat.solve().ok());
+  EXPECT_TRUE(flat.chord_penetrations(0.0).empty());
+}

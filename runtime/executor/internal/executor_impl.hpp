@@ -464,6 +464,9 @@ struct AssemblyExecutor::Impl {
   void fill_groups(Frame& frame) const;
   // The frame's cable contacts (executor/contact.cpp); notes which manikins a cable lies on.
   void fill_cable_contacts(Frame& frame);
+  // The chords between contact nodes that cut into a solid deeper than kChordWarningDepth: a frame
+  // note "warning: ..." once per cable and solid (executor/contact.cpp).
+  void warn_chords_in_solids(Frame& frame);
   // The manikins' capsules as the cable's contact shapes, where the manikins stand (contact.cpp).
   void add_body_shapes(const Scene& s, cable::NetworkSpec& net);
   void fill_guide(Frame& frame, const Step& step) const;

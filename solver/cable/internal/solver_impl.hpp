@@ -177,6 +177,12 @@ struct CableSolver::Impl {
   std::vector<FrictionMemory> friction_start;
   /// Contact of contact node `ci` with shape `j` at `st` (energy only without `hessian`).
   NodeContact contact_at(const SolverState& st, int ci, int j, bool hessian) const;
+  /// Each node's cable and arc length at the current state (for the contact reports).
+  struct NodeArcs {
+    std::vector<int> cable;
+    std::vector<double> s;
+  };
+  NodeArcs node_arcs() const;
   /// After a converged solve: the normal forces friction uses set to the current ones, returns
   /// the largest change [N]. New contacts anchor where they are.
   double refresh_normal_forces();
