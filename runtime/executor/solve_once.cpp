@@ -276,7 +276,9 @@ coupling::CoupledSceneResult AssemblyExecutor::Impl::solve_parts(std::vector<cou
       r.failed_manikin = static_cast<int>(t);
       r.message = std::string("posture ") + posture::status_name(r.manikins[t].posture.status) + ": " +
                   r.manikins[t].posture.message;
-      for (const auto& inf : r.manikins[t].posture.infeasibility) r.message += "; " + inf.explanation;
+      // Each explanation once (the solver's message is often the first of them).
+      for (const auto& inf : r.manikins[t].posture.infeasibility)
+        if (r.message.find(inf.explanation) == std::string::npos) r.message += "; " + inf.explanation;
     }
   }
   return r;

@@ -18,6 +18,15 @@ Support AssemblyExecutor::Impl::support_surface(const SupportOp& k, const Execut
     sup.normal = (em(g.rotation) * face).normalized();
     sup.point = ev(g.center) + em(g.rotation) * (0.5 * face.cwiseProduct(ev(g.size)));
     sup.obstacle = g.name;
+    if (g.kind == GeometryKind::box) {  // the face's edges: the two box axes across its normal
+      int axis = 0;
+      face.cwiseAbs().maxCoeff(&axis);
+      const int a = (axis + 1) % 3, b = (axis + 2) % 3;
+      sup.u = em(g.rotation).col(a);
+      sup.v = em(g.rotation).col(b);
+      sup.half_u = 0.5 * ev(g.size)[a];
+      sup.half_v = 0.5 * ev(g.size)[b];
+    }
   } else if (surf) {
     sup.normal = ev(surf->normal);
     sup.point = ev(surf->point);
@@ -31,6 +40,10 @@ Support AssemblyExecutor::Impl::support_surface(const SupportOp& k, const Execut
     sup.point = box.isEmpty() || !box.max().allFinite() ? ev(g.center)
                                                         : Vector3d(box.center().x(), box.center().y(), box.max().z());
     sup.obstacle = g.name;
+    if (!box.isEmpty() && box.min().allFinite() && box.max().allFinite()) {  // the top's extent
+      sup.half_u = 0.5 * box.sizes().x();
+      sup.half_v = 0.5 * box.sizes().y();
+    }
   }
   return sup;
 }
@@ -46,6 +59,22 @@ BeginResult AssemblyExecutor::Impl::begin(const SupportOp& k, const ExecutionCon
     sup.at = true;
   }
   if (k.limb.kind == EntityKind::foot) return begin_foot_support(k, context, sup, surface_height);
+  if (!sup.at && sup.half_u >= 0.0) {
+    // A face with edges: the palm bears on the point of the face nearest to where it is (kept
+    // 2 cm inside the edges where the face is wide enough), travelling there as to an `at` point;
+    // on an unbounded plane it bears wherever the posture puts it.
+    const manikin::ManikinModel& model = *models[m];
+    manikin::ManikinData data(model);
+    manikin::forward_kinematics(model, data, st.bodies[m].q);
+    const Vector3d palm = data.frame_position[static_cast<std::size_t>(model.frame_index(palm_frame(h)).value())];
+    const Vector3d d = palm - sup.point;
+    auto clamp = [](double x, double half) {
+      const double inner = std::max(0.0, half - std::min(0.02, 0.5 * half));
+      return std::clamp(x, -inner, inner);
+    };
+    sup.point += clamp(d.dot(sup.u), sup.half_u) * sup.u + clamp(d.dot(sup.v), sup.half_v) * sup.v;
+    sup.at = true;
+  }
   st.bodies[m].hands[static_cast<std::size_t>(h)].active = false;
   if (sup.at) {
     // A support at a point is approached like a grasp: the palm travels there over the

@@ -355,6 +355,30 @@ task t {
   EXPECT_LT(force_balance_error(f, 0.0, Eigen::Vector3d::Zero(), false), 1e-3);
 }
 
+// Without `at`, a palm supported on a box's face bears on the face: it travels to the point of the
+// face nearest to where it is, 2 cm inside the edges (not the face's plane beyond the box).
+TEST(Executor, ASupportOnABoxFaceBearsOnTheFaceNotItsPlane) {
+  // The table's top spans x 0.50 .. 0.80 m, y 0.10 .. 0.40 m; the left palm starts at y < 0.1 m
+  // beside the body, outside that extent (on the plane z = 0.8 m it could rest in front of the
+  // body, off the table).
+  auto r = run(std::string(kHeader) + R"(
+box table center (0.65, 0.25, 0.40) m size (0.30, 0.30, 0.80) m
+surface top on table face +z
+task t {
+  support left_hand on top
+})");
+  ASSERT_EQ(error_of(*r), "");
+  const Eigen::Vector3d palm = frame_pose(r->last(), "left_palm").translation();
+  EXPECT_LT(std::abs(palm.z() - 0.80), 1e-5);  // on the surface
+  EXPECT_GE(palm.x(), 0.52 - 0.005);           // within the face, 2 cm inside its edges (to the
+  EXPECT_LE(palm.x(), 0.78 + 0.005);           // support's 5 mm approach tolerance)
+  EXPECT_GE(palm.y(), 0.12 - 0.005);
+  EXPECT_LE(palm.y(), 0.38 + 0.005);
+  bool bears = false;
+  for (const ContactForce& c : r->last().manikin(0)->contacts) bears = bears || c.limb == "left_hand";
+  EXPECT_TRUE(bears);
+}
+
 TEST(Executor, LookAtTurnsTheGazeTowardsThePoint) {
   auto r = run(std::string(kHeader) + R"(
 task t {

@@ -102,8 +102,12 @@ struct Hold {
 struct Support {
   bool active = false;
   Vector3d point = Vector3d::Zero(), normal = Vector3d::UnitZ();
-  bool at = false;  // `at` given: the palm rests at `point`
+  bool at = false;  // `at` given (or a bounded face's nearest point): the palm rests at `point`
   std::string obstacle;
+  // A bounded face (a box's face, a solid's top): its centre is `point`, its edges along `u` and
+  // `v` (unit) at ±half_u, ±half_v. Unbounded (a plane, a `surface point ... normal`): half_u < 0.
+  Vector3d u = Vector3d::UnitX(), v = Vector3d::UnitY();
+  double half_u = -1.0, half_v = -1.0;
 };
 
 struct FootPlace {
