@@ -110,6 +110,22 @@ BeginResult AssemblyExecutor::Impl::begin_foot_support(const SupportOp& k, const
       k.surface.kind == EntityKind::surface ? &context.scene.surfaces.at(k.surface.index) : nullptr;
   Body& b = st.bodies[m];
   const bool floor = surf && surf->is_floor;
+  if (sup.half_u >= 0.0) {
+    // A face with edges: the sole's centre must stand on it (no stepping motion is modelled).
+    const FootPlace& now = b.feet[static_cast<std::size_t>(f)];
+    const Vector3d at =
+        k.at ? Vector3d(sup.point.x(), sup.point.y(), surface_height) : Vector3d(now.x, now.y, surface_height);
+    Support face = support_surface(k, context);
+    const Vector3d d = at - face.point;
+    if (std::abs(d.dot(face.u)) > face.half_u + 1e-9 || std::abs(d.dot(face.v)) > face.half_v + 1e-9) {
+      auto mm = [](double x) { return num(std::abs(x) < 5e-7 ? 0.0 : x, 3); };  // no round-off noise
+      return begin_failed(
+          std::string(foot_name(static_cast<Foot>(k.limb.sub))) + (k.at ? " would stand at (" : " is at (") +
+          mm(at.x()) + ", " + mm(at.y()) + ") m, not above " + context.scene.entity_name(k.surface) + " (its centre (" +
+          mm(face.point.x()) + ", " + mm(face.point.y()) + ") m, " + mm(2 * face.half_u) + " m by " +
+          mm(2 * face.half_v) + " m)" + (k.at ? "" : ": give the point with 'at' (no stepping motion is modelled)"));
+    }
+  }
   b.foot_floor[static_cast<std::size_t>(f)] = floor ? std::nullopt : std::optional<double>(surface_height);
   b.foot_on[static_cast<std::size_t>(f)] = floor ? std::string() : sup.obstacle;
   if (k.at) {

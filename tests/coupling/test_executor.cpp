@@ -878,6 +878,20 @@ task t { support left_foot on wall_face }
       error_of(*wall).find("left_foot can stand only on a horizontal surface facing up; wall_face faces (-1, 0, 0)"),
       std::string::npos)
       << error_of(*wall);
+  // A step the foot is not above (it stands where it is without `at`), and an `at` beside the step:
+  // refused, naming where the foot is and the step's extent (it stood in mid-air at the step's
+  // height before session 14).
+  for (const char* instruction : {"support right_foot on step", "support right_foot on step at (0.6, 0.35, 0.2) m"}) {
+    auto away = run(std::string(R"(
+import "manikins"
+manikin op = male50 at (0, 0, 0) m facing +y feet fixed
+floor z = 0 m
+box step center (0.15, 0.65, 0.1) m size (0.3, 0.3, 0.2) m
+task t { )") + instruction +
+                    " }\n");
+    EXPECT_NE(error_of(*away).find("m, not above step (its centre (0.15, 0.65) m, 0.3 m by 0.3 m)"), std::string::npos)
+        << error_of(*away);
+  }
 }
 
 // A bundle lying on the floor, pulled 5 cm along its axis in 10 steps by a clip no hand holds
