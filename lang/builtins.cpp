@@ -62,6 +62,7 @@ constexpr BuiltinInfo kBuiltins[] = {
     positional("l4l5_compression", B::l4l5_compression, K::query, 0, 1),
     positional("min_percent_capable_women", B::min_percent_capable_women, K::query, 0, 1),
     positional("body_contact_force", B::body_contact_force, K::query, 1, 1),
+    positional("solid_contact_force", B::solid_contact_force, K::query, 1, 1),
 };
 
 static_assert(std::size(kBuiltins) == kBuiltinCount, "one table entry per BuiltinId");

@@ -62,9 +62,10 @@ enum class BuiltinId : std::uint8_t {
   l4l5_compression,
   min_percent_capable_women,
   body_contact_force,
+  solid_contact_force,
 };
 
-inline constexpr std::size_t kBuiltinCount = static_cast<std::size_t>(BuiltinId::body_contact_force) + 1;
+inline constexpr std::size_t kBuiltinCount = static_cast<std::size_t>(BuiltinId::solid_contact_force) + 1;
 
 enum class BuiltinKind : std::uint8_t {
   math,      // functions of numbers, vectors and lists (norm, sqrt, min, len, ...)

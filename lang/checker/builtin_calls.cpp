@@ -401,7 +401,8 @@ ExprInfo check_query(CheckContext& ctx, const ast::Call& call, const BuiltinInfo
     ctx.diags.error("no-manikin", call.range, std::string(b.name) + "() needs a manikin, and none is declared");
   // The queries of the motion read its last frame (peak_load() the frames so far): the top level of
   // a script runs before its tasks, when there is none.
-  const bool of_a_frame = of_a_manikin || id == BuiltinId::force || id == BuiltinId::torque;
+  const bool of_a_frame =
+      of_a_manikin || id == BuiltinId::force || id == BuiltinId::torque || id == BuiltinId::solid_contact_force;
   if (of_a_frame && !ctx.in_body && !ctx.snippet)
     ctx.diags.error("no-frame", call.range,
                     std::string(b.name) +
@@ -470,6 +471,18 @@ ExprInfo check_query(CheckContext& ctx, const ast::Call& call, const BuiltinInfo
       // A body part (a link of the manikin, "left_forearm" or "op.left_forearm"): checked at run time.
       auto a = positional_args(ctx, call, b);
       if (a) arg.expect(*a, 0, Expected::string(), what);
+      return of(Type::vector(Dimension::of_force()));
+    }
+    case BuiltinId::solid_contact_force: {
+      // A solid the cables may lie on: a geometry, the floor, or a surface on a geometry.
+      auto a = positional_args(ctx, call, b);
+      if (a)
+        arg.expect(*a, 0,
+                   Expected{{Type::of(TypeKind::geometry), Type::of(TypeKind::surface)},
+                            false,
+                            false,
+                            "a solid (a geometry, the floor or a surface on a geometry)"},
+                   what);
       return of(Type::vector(Dimension::of_force()));
     }
     default: break;

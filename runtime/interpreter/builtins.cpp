@@ -297,6 +297,7 @@ constexpr BuiltinImpl kBuiltinImpls[] = {
     {BuiltinId::l4l5_compression, query_ergonomics},
     {BuiltinId::min_percent_capable_women, query_ergonomics},
     {BuiltinId::body_contact_force, query_body_contact_force},
+    {BuiltinId::solid_contact_force, query_solid_contact_force},
 };
 
 // The implementation of each id (null: none).

@@ -214,6 +214,39 @@ Value query_body_contact_force(Eval& ev, const ast::Call& call, const lang::Buil
   return Value::vector(sum, Dimension::of_force());
 }
 
+// The force the cables lying on a solid put on it in the last frame: minus the sum of the motion
+// file's contact forces (normal and friction) on the cables at that solid; zero when none touches
+// it. The solid is a geometry, the floor, or a surface declared on a geometry.
+Value query_solid_contact_force(Eval& ev, const ast::Call& call, const lang::BuiltinInfo& b) {
+  const std::string what = query_text(ev, call, b);
+  const RunState& st = ev.st_;
+  auto a = args_of(ev, call, b);
+  const auto* e = a[0].get_if<EntityRef>();
+  std::string solid;
+  if (e && e->kind == EntityKind::geometry && e->index < st.scene.geometry.size()) {
+    solid = st.scene.geometry[e->index].name;
+  } else if (e && e->kind == EntityKind::surface && e->index < st.scene.surfaces.size()) {
+    const SurfaceSpec& s = st.scene.surfaces[e->index];
+    if (s.is_floor)
+      solid = "floor";
+    else if (s.geometry && *s.geometry < st.scene.geometry.size())
+      solid = st.scene.geometry[*s.geometry].name;
+    else
+      ev.fail(ev.arg_range(call, 0), what + ": surface " + qn(s.name) +
+                                         " is a plane given by a point and a normal, not a solid the cables touch");
+  } else {
+    ev.fail(ev.arg_range(call, 0), qn(b.name) + " expects a solid, found " + describe(a[0]));
+  }
+  const Frame* last = st.last_frame();
+  if (last == nullptr) ev.fail(call.range, no_frame(what));
+  Vec3 sum{0.0, 0.0, 0.0};
+  for (const CableFrame& c : last->cables)
+    for (const CableContactFrame& k : c.contacts)
+      if (k.geometry == solid)
+        for (std::size_t i = 0; i < 3; ++i) sum[i] -= k.normal_force[i] + k.friction_force[i];
+  return Value::vector(sum, Dimension::of_force());
+}
+
 }  // namespace marionette::runtime::interp
 
 namespace marionette::runtime::interp {

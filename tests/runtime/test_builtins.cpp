@@ -74,7 +74,7 @@ const char* kEveryBuiltin = R"(task t {
   print rula(), " ", rula(left_hand), " ", peak_rula(), " ", peak_rula(op), " ", reba(op)
   print percent_capable("right_elbow_flexion"), " ", min_percent_capable(), " ", l4l5_compression()
   print min_percent_capable_women(op)
-  print body_contact_force("right_hand")
+  print body_contact_force("right_hand"), " ", solid_contact_force(wall), " ", solid_contact_force(floor)
 })";
 
 TEST(Builtins, AScriptCallingEveryBuiltinRuns) {
@@ -88,7 +88,7 @@ TEST(Builtins, AScriptCallingEveryBuiltinRuns) {
               ::testing::ElementsAre("5 m 0 (0, 0, 1) (0, 0, 1)", "2 N 2 m 1 2 m", "0 1 0 0 rad 0 rad 0 rad 3",
                                      "(0, 0, 1) m 1.65 m", "(1, 3, -1) N (0, 0.5, 0) N*m (0, 0.4, 1.1) m",
                                      "15 N*m 0.023 0.013", "0.51 (0, 0, 1) m (0, 0, 400) N 1.25 s true", "5 2 5 5 3",
-                                     "99 98 1100 N", "88", "(0, 0, 0) N"));
+                                     "99 98 1100 N", "88", "(0, 0, 0) N (0, 0, 0) N (0, 0, 0) N"));
   // The checker stores each built-in's id on its symbol; the interpreter dispatches on it.
   std::map<std::string, lang::BuiltinId> ids;
   for (const lang::Symbol& s : r->program.symbols)

@@ -208,6 +208,7 @@ Value query_joint(Interpreter::Eval& ev, const ast::Call& call, const lang::Buil
 Value query_manikin(Interpreter::Eval& ev, const ast::Call& call, const lang::BuiltinInfo& b);
 Value query_contact_force(Interpreter::Eval& ev, const ast::Call& call, const lang::BuiltinInfo& b);
 Value query_body_contact_force(Interpreter::Eval& ev, const ast::Call& call, const lang::BuiltinInfo& b);
+Value query_solid_contact_force(Interpreter::Eval& ev, const ast::Call& call, const lang::BuiltinInfo& b);
 Value query_ergonomics(Interpreter::Eval& ev, const ast::Call& call, const lang::BuiltinInfo& b);
 
 }  // namespace interp
