@@ -53,21 +53,16 @@ BeginResult AssemblyExecutor::Impl::begin(const SupportOp& k, const ExecutionCon
   st.involved.at(m) = 1;
   const int h = k.limb.kind == EntityKind::hand ? hand_index(static_cast<Hand>(k.limb.sub)) : 0;
   Support sup = support_surface(k, context);
-  const double surface_height = sup.point.z();  // before `at`: a foot stands at the surface's height
+  if (k.limb.kind == EntityKind::foot) return begin_foot_support(k, context, sup);
   if (k.at) {
     sup.point = ev(*k.at);
     sup.at = true;
   }
-  if (k.limb.kind == EntityKind::foot) return begin_foot_support(k, context, sup, surface_height);
   if (!sup.at && sup.half_u >= 0.0) {
     // A face with edges: the palm bears on the point of the face nearest to where it is (kept
     // 2 cm inside the edges where the face is wide enough), travelling there as to an `at` point;
     // on an unbounded plane it bears wherever the posture puts it.
-    const manikin::ManikinModel& model = *models[m];
-    manikin::ManikinData data(model);
-    manikin::forward_kinematics(model, data, st.bodies[m].q);
-    const Vector3d palm = data.frame_position[static_cast<std::size_t>(model.frame_index(palm_frame(h)).value())];
-    const Vector3d d = palm - sup.point;
+    const Vector3d d = palm_position(m, h) - sup.point;
     auto clamp = [](double x, double half) {
       const double inner = std::max(0.0, half - std::min(0.02, 0.5 * half));
       return std::clamp(x, -inner, inner);
@@ -95,27 +90,34 @@ BeginResult AssemblyExecutor::Impl::begin(const SupportOp& k, const ExecutionCon
   return {};
 }
 
+Vector3d AssemblyExecutor::Impl::palm_position(std::size_t m, int h) const {
+  const manikin::ManikinModel& model = *models[m];
+  manikin::ManikinData data(model);
+  manikin::forward_kinematics(model, data, st.bodies[m].q);
+  return data.frame_position[static_cast<std::size_t>(model.frame_index(palm_frame(h)).value())];
+}
+
 // A foot stands on the surface: its sole at the surface's height (at the `at` point's x, y when
 // given, else where it is), on the next frame (no stepping motion is modelled).
 BeginResult AssemblyExecutor::Impl::begin_foot_support(const SupportOp& k, const ExecutionContext& context,
-                                                       const Support& sup, double surface_height) {
+                                                       const Support& face) {
   const std::size_t m = k.limb.index;
+  const double surface_height = face.point.z();
   const int f = static_cast<Foot>(k.limb.sub) == Foot::left ? 1 : 0;
-  if (sup.normal.normalized().z() < 0.99)
+  if (face.normal.normalized().z() < 0.99)
     return begin_failed(std::string(foot_name(static_cast<Foot>(k.limb.sub))) +
                         " can stand only on a horizontal surface facing up; " + context.scene.entity_name(k.surface) +
-                        " faces (" + num(sup.normal.x(), 3) + ", " + num(sup.normal.y(), 3) + ", " +
-                        num(sup.normal.z(), 3) + ")");
+                        " faces (" + num(face.normal.x(), 3) + ", " + num(face.normal.y(), 3) + ", " +
+                        num(face.normal.z(), 3) + ")");
   const SurfaceSpec* surf =
       k.surface.kind == EntityKind::surface ? &context.scene.surfaces.at(k.surface.index) : nullptr;
   Body& b = st.bodies[m];
   const bool floor = surf && surf->is_floor;
-  if (sup.half_u >= 0.0) {
+  if (face.half_u >= 0.0) {
     // A face with edges: the sole's centre must stand on it (no stepping motion is modelled).
     const FootPlace& now = b.feet[static_cast<std::size_t>(f)];
     const Vector3d at =
-        k.at ? Vector3d(sup.point.x(), sup.point.y(), surface_height) : Vector3d(now.x, now.y, surface_height);
-    Support face = support_surface(k, context);
+        k.at ? Vector3d(ev(*k.at).x(), ev(*k.at).y(), surface_height) : Vector3d(now.x, now.y, surface_height);
     const Vector3d d = at - face.point;
     if (std::abs(d.dot(face.u)) > face.half_u + 1e-9 || std::abs(d.dot(face.v)) > face.half_v + 1e-9) {
       auto mm = [](double x) { return num(std::abs(x) < 5e-7 ? 0.0 : x, 3); };  // no round-off noise
@@ -127,10 +129,10 @@ BeginResult AssemblyExecutor::Impl::begin_foot_support(const SupportOp& k, const
     }
   }
   b.foot_floor[static_cast<std::size_t>(f)] = floor ? std::nullopt : std::optional<double>(surface_height);
-  b.foot_on[static_cast<std::size_t>(f)] = floor ? std::string() : sup.obstacle;
+  b.foot_on[static_cast<std::size_t>(f)] = floor ? std::string() : face.obstacle;
   if (k.at) {
-    b.feet[static_cast<std::size_t>(f)].x = sup.point.x();
-    b.feet[static_cast<std::size_t>(f)].y = sup.point.y();
+    b.feet[static_cast<std::size_t>(f)].x = ev(*k.at).x();
+    b.feet[static_cast<std::size_t>(f)].y = ev(*k.at).y();
   }
   st.kind = OpKind::single;
   return {};
@@ -170,11 +172,7 @@ NextResult AssemblyExecutor::Impl::step_support(Frame& frame) {
   Body& b = st.bodies[m];
   const manikin::ManikinModel& model = *models[m];
   const std::size_t palm = static_cast<std::size_t>(model.frame_index(palm_frame(st.support_hand)).value());
-  if (st.step_index == 0) {
-    manikin::ManikinData data(model);
-    manikin::forward_kinematics(model, data, b.q);
-    st.palm_from = data.frame_position[palm];
-  }
+  if (st.step_index == 0) st.palm_from = palm_position(m, st.support_hand);
   Step step = support_step();
   if (step.last) b.supports[static_cast<std::size_t>(st.support_hand)] = st.support;
   NextResult r = solve(step, frame);

@@ -414,8 +414,10 @@ struct AssemblyExecutor::Impl {
   NextResult step_release(Frame& frame);
   BeginResult begin(const SupportOp& k, const ExecutionContext& context);
   Support support_surface(const SupportOp& k, const ExecutionContext& context) const;
-  BeginResult begin_foot_support(const SupportOp& k, const ExecutionContext& context, const Support& sup,
-                                 double surface_height);
+  // `face`: the surface as support_surface gives it (before any `at`).
+  BeginResult begin_foot_support(const SupportOp& k, const ExecutionContext& context, const Support& face);
+  // Where manikin m's palm of hand h is in its current posture (world, m).
+  Vector3d palm_position(std::size_t m, int h) const;
   NextResult step_support(Frame& frame);
   BeginResult begin(const WaitOp& k, const ExecutionContext&);
   BeginResult begin(const LookAtOp& k, const ExecutionContext&);
