@@ -75,17 +75,12 @@ void ErgonomicPeaks::add(const ErgonomicsFrame& e, std::size_t frame, std::uint3
     reba_risk = e.reba_risk;
     reba_at = here;
   }
-  if (e.min_percent_capable < capable) {
-    capable = e.min_percent_capable;
-    capable_joint = e.limiting_joint;
+  if (e.min_percent_capable < capable.percent) {
+    capable = {e.min_percent_capable, e.limiting_joint, here};
     population = e.population;
-    capable_at = here;
   }
-  if (e.population != "women" && e.min_percent_capable_women < capable_women) {
-    capable_women = e.min_percent_capable_women;
-    capable_joint_women = e.limiting_joint_women;
-    capable_women_at = here;
-  }
+  if (e.population != "women" && e.min_percent_capable_women < capable_men_as_women.percent)
+    capable_men_as_women = {e.min_percent_capable_women, e.limiting_joint_women, here};
   if (e.l4l5_compression > l4l5) {
     l4l5 = e.l4l5_compression;
     l4l5_at = here;
@@ -132,19 +127,18 @@ std::string ergonomic_verdict(const RunState& st) {
     out << indent << "REBA " << w.reba << ": " << w.reba_risk << " risk, " << reba_action(w.reba_risk)
         << at(w.reba_at.frame) << "\n";
     // A woman's own figure is women's; a man's is followed by women's against the same loads.
-    const bool woman = w.population == "women";
-    if (!woman)
-      out << indent << "strength: " << capable_line(w.capable, w.population, w.capable_joint) << at(w.capable_at.frame)
-          << "\n";
-    const double women = woman ? w.capable : w.capable_women;
-    out << indent << "strength: " << capable_line(women, "women", woman ? w.capable_joint : w.capable_joint_women);
+    if (w.population != "women")
+      out << indent << "strength: " << capable_line(w.capable.percent, w.population, w.capable.joint)
+          << at(w.capable.at.frame) << "\n";
+    const double women = w.women().percent;
+    out << indent << "strength: " << capable_line(women, "women", w.women().joint);
     if (women < strength.upper)
       out << ": beyond the upper limit (" << digits(strength.upper, 3) << " % of women)";
     else if (women < strength.design)
       out << ": below the design limit (" << digits(strength.design, 3) << " % of women)";
     else
       out << ": within the design limit (" << digits(strength.design, 3) << " % of women)";
-    out << at(woman ? w.capable_at.frame : w.capable_women_at.frame) << "\n";
+    out << at(w.women().at.frame) << "\n";
     out << indent << "L4/L5 compression " << digits(w.l4l5, 4) << " N: ";
     if (w.l4l5 > low_back.maximum_limit)
       out << "above the NIOSH maximum permissible limit (" << digits(low_back.maximum_limit, 4) << " N)";

@@ -27,14 +27,18 @@ struct ErgonomicPeaks {
   int reba = 0;
   std::string reba_risk;  // "negligible" ... "very high"
   Where reba_at;
-  double capable = 101.0;  // %, of the manikin's own population
-  std::string capable_joint, population;
-  Where capable_at;
-  // %, women's strengths against the loads of a manikin that is a man (for a woman the figure is
-  // `capable`): over the frames of men only, 101 when there are none.
-  double capable_women = 101.0;
-  std::string capable_joint_women;
-  Where capable_women_at;
+  // The lowest percent capable, the joint that limits it, and where (101 %: no frame).
+  struct Capable {
+    double percent = 101.0;
+    std::string joint;
+    Where at;
+  };
+  Capable capable;         // of the manikin's own population
+  std::string population;  // "men" / "women"
+  // Women's strengths against the loads of a manikin that is a man: over the frames of men only.
+  Capable capable_men_as_women;
+  // Women's figure: for a woman her own, for a man capable_men_as_women.
+  const Capable& women() const { return population == "women" ? capable : capable_men_as_women; }
   double l4l5 = -1.0;  // N
   Where l4l5_at;
   // Frame `frame`'s assessment of manikin `manikin`; a later frame replaces a peak only when worse.

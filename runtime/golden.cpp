@@ -149,11 +149,10 @@ static nlohmann::json ergonomic_verdicts(const RunState& state, const OperationR
   for (std::uint32_t m = 0; m < state.scene.manikins.size(); ++m) {
     const ErgonomicPeaks p = ergonomic_peaks(state, r.first_frame, r.first_frame + r.frame_count, m);
     if (!p.any) continue;
-    // A woman's own figure is women's (the same strengths against the same loads).
-    const double women = p.population == "women" ? p.capable : p.capable_women;
+    const double women = p.women().percent;
     out[state.scene.manikins[m].name] = {{"peak_rula", p.rula},
                                          {"peak_reba", p.reba},
-                                         {"min_percent_capable", round_decimals(std::min(100.0, p.capable), 1)},
+                                         {"min_percent_capable", round_decimals(std::min(100.0, p.capable.percent), 1)},
                                          {"min_percent_capable_women", round_decimals(std::min(100.0, women), 1)},
                                          {"peak_l4l5_compression", round_significant(std::max(0.0, p.l4l5))}};
   }

@@ -190,11 +190,10 @@ std::string operation_summary(const RunState& st, const lang::SourceManager& sou
         return name.empty() ? std::string() : " " + who(at) + name;
       };
       peaks << "  RULA " << e.rula << " (" << who(e.rula_at) << e.rula_side << ", action level " << e.rula_action
-            << ")  REBA " << e.reba << " (" << who(e.reba_at) << e.reba_risk << ")  capable " << who(e.capable_at)
-            << e.population << " " << three_digits(e.capable) << " %" << joint(e.capable_at, e.capable_joint);
-      if (e.capable_women <= 100.0)
-        peaks << ", women " << three_digits(e.capable_women) << " %"
-              << joint(e.capable_women_at, e.capable_joint_women);
+            << ")  REBA " << e.reba << " (" << who(e.reba_at) << e.reba_risk << ")  capable " << who(e.capable.at)
+            << e.population << " " << three_digits(e.capable.percent) << " %" << joint(e.capable.at, e.capable.joint);
+      if (const ErgonomicPeaks::Capable& w = e.capable_men_as_women; w.percent <= 100.0)
+        peaks << ", women " << three_digits(w.percent) << " %" << joint(w.at, w.joint);
       peaks << "  L4/L5 " << format_number({e.l4l5, lang::Dimension::of_force()});
     }
     line += peaks.str();
