@@ -274,11 +274,7 @@ coupling::CoupledSceneResult AssemblyExecutor::Impl::solve_parts(std::vector<cou
     if (!r.manikins[t].posture.ok()) {
       r.converged = false;
       r.failed_manikin = static_cast<int>(t);
-      r.message = std::string("posture ") + posture::status_name(r.manikins[t].posture.status) + ": " +
-                  r.manikins[t].posture.message;
-      // Each explanation once (the solver's message is often the first of them).
-      for (const auto& inf : r.manikins[t].posture.infeasibility)
-        if (r.message.find(inf.explanation) == std::string::npos) r.message += "; " + inf.explanation;
+      r.message = posture::failure_text(r.manikins[t].posture);
     }
   }
   return r;

@@ -476,9 +476,7 @@ bool solve_postures(Tables& w, FixedPoint& fp, const cable::CableSolver& cable, 
                         (out.posture.status == posture::PostureStatus::not_converged &&
                          out.posture.max_equality_violation <= 1e-6 && out.posture.max_inequality_violation <= 1e-6);
     if (!usable) {
-      result.message = std::string("posture ") + posture::status_name(out.posture.status) + ": " + out.posture.message;
-      for (const auto& inf : out.posture.infeasibility)
-        if (result.message.find(inf.explanation) == std::string::npos) result.message += "; " + inf.explanation;
+      result.message = posture::failure_text(out.posture);
       result.failed_manikin = static_cast<int>(t);
       return false;
     }

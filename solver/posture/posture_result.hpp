@@ -111,4 +111,8 @@ struct PostureResult {
   bool ok() const { return status == PostureStatus::converged; }
 };
 
+// "posture infeasible: MESSAGE; EXPLANATION; ..." for a failed solve: its status, its message and
+// each explanation of `infeasibility` once (the message is often the first of them).
+std::string failure_text(const PostureResult& result);
+
 }  // namespace marionette::posture

@@ -24,6 +24,13 @@ const char* status_name(PostureStatus status) {
   return "?";
 }
 
+std::string failure_text(const PostureResult& result) {
+  std::string text = std::string("posture ") + status_name(result.status) + ": " + result.message;
+  for (const Infeasibility& inf : result.infeasibility)
+    if (text.find(inf.explanation) == std::string::npos) text += "; " + inf.explanation;
+  return text;
+}
+
 struct PostureSolver::Cache {};
 
 PostureSolver::PostureSolver(const manikin::ManikinModel& model) : model_(&model), cache_(std::make_unique<Cache>()) {}
